@@ -81,8 +81,9 @@ def test_summary_ratios_and_peer_only_successes():
 
 @pytest.fixture(scope="module")
 def zam_injected():
-    """ZAM_Over at 90 km/h with an obstacle 60 m ahead, for swerve and the NMPC."""
-    bc = BenchCase("zam@90", ZAM, 90.0, 60.0)
+    """ZAM_Over at 60 km/h with an obstacle 60 m ahead beside the file's own 30 m ahead, for
+    swerve and the NMPC (at 90 km/h the file's obstacle is unavoidable)."""
+    bc = BenchCase("zam@60", ZAM, 60.0, 60.0)
     return {p: run_one(bc, p) for p in ("swerve", "nmpc")}
 
 

@@ -7,7 +7,9 @@ re-plan in receding horizon every ``PEER_REPLAN_S`` while an obstacle is ahead
 (:mod:`swerve.scenarios.peer_run`). A case is a success for a planner when its executed run is
 collision-free and on the road by both oracles: swerve's own footprint check
 (:mod:`swerve.sim.clearance`, ``road_departure_m``) and the CommonRoad drivability checker
-(:func:`swerve.scenarios.commonroad_export.commonroad_oracles`). Plan latency is the wall time
+(:func:`swerve.scenarios.commonroad_export.commonroad_oracles`), and the two agree (a case
+where they disagree is a failure). Every planner meets every road user of the case: the
+injected-obstacle cases keep the file's own traffic. Plan latency is the wall time
 of each planner call (median, p99, max over all calls of all cases).
 
 Default cases (shipped in the package): the built-in paper scenarios and the CommonRoad files
@@ -55,11 +57,11 @@ class BenchCase:
 
             if self.obstacle_at_m is None:
                 return load_commonroad(self.source, speed_kmh=self.speed_kmh, name=self.name)
-            # the injected obstacle is the case: the file's own obstacles are left out (at a
-            # higher speed the file's obstacle would make it an unavoidable one)
+            # the injected obstacle joins the file's own traffic: every planner meets every
+            # road user of the file
             return load_commonroad(self.source, speed_kmh=self.speed_kmh,
                                    obstacles=(InjectedObstacle(self.obstacle_at_m),),
-                                   file_obstacles=False, name=self.name)
+                                   name=self.name)
         from swerve.scenarios.builtin import load
 
         return case_from_scenario(load(self.source))
@@ -121,6 +123,7 @@ class CaseResult:
     swerve_on_road: bool | None = None
     commonroad_collision_free: bool | None = None
     commonroad_on_road: bool | None = None
+    oracles_agree: bool | None = None  # False: the oracles disagree, a failure
     message: str = ""
 
     def row(self) -> dict:
@@ -128,7 +131,8 @@ class CaseResult:
         d = {k: getattr(self, k) for k in (
             "case", "planner", "status", "success", "outcome", "max_tracking_error_m",
             "peak_lateral_accel_g", "min_clearance_m", "swerve_collision_free",
-            "swerve_on_road", "commonroad_collision_free", "commonroad_on_road", "message")}
+            "swerve_on_road", "commonroad_collision_free", "commonroad_on_road",
+            "oracles_agree", "message")}
         d["plans"] = len(self.latencies_us)
         d["median_latency_ms"] = (statistics.median(self.latencies_us) / 1e3
                                   if self.latencies_us else None)
@@ -202,9 +206,10 @@ def run_one(bcase: BenchCase, planner: str, case=None) -> CaseResult:
         swerve_collision_free=orc["swerve_collision_free"], swerve_on_road=orc["swerve_on_road"],
         commonroad_collision_free=orc["commonroad_collision_free"],
         commonroad_on_road=orc["commonroad_on_road"])
+    res.oracles_agree = bool(orc.get("agree"))
     res.success = bool(res.swerve_collision_free and res.swerve_on_road
                        and res.commonroad_collision_free and res.commonroad_on_road
-                       and s["outcome"] != "plant_error")
+                       and res.oracles_agree and s["outcome"] != "plant_error")
     return res
 
 

@@ -139,7 +139,11 @@ def run(
         "--no-file-obstacles", help="CommonRoad: leave out the file's own obstacles.")] = False,
     duration_s: Annotated[float | None, typer.Option(
         help="CommonRoad: simulated time [s] (default: until the ego car has passed the last "
-             "obstacle, plus 3 s).")] = None,
+             "obstacle, plus 3 s, or the end of the map or the recording).")] = None,
+    trigger: Annotated[str | None, typer.Option(
+        help="When to act: detection (plan when a threat is first seen; TOML default) or "
+             "last-point (act when the last point to brake or steer is about to pass; "
+             "CommonRoad default).")] = None,
 ) -> None:
     """Run a scenario: design, detect, plan, re-plan, track, brake; write the report.
 
@@ -169,13 +173,23 @@ def run(
             from swerve.scenarios.builtin import load_case
 
             case = load_case(scenario)
+        if trigger is not None:
+            case = _with_trigger(case, trigger)
     except SwerveError as e:
         _fail(e)
     name = case.name
-    out_dir = out if out is not None else Path("out") / name
     try:
+        from swerve.scenarios.names import safe_name
+
+        out_dir = out if out is not None else Path("out") / safe_name(name)
+    except SwerveError as e:
+        _fail(e)
+    try:
+        from swerve.scenarios.output import write_data
+
         with _Progress(name) as prog:
-            res = run_case(case, plant, progress=prog.update)
+            res = run_case(case, plant, progress=prog.update,
+                           on_judged=lambda r: write_data(r, out_dir))
             static = None
             if case.commonroad is None and name == "paper-fig20":
                 static = run_case(case, plant, static_only=True, progress=prog.update)
@@ -187,6 +201,18 @@ def run(
     else:
         _print_run(res.summary, report, static.summary if static is not None else None)
     raise typer.Exit(1 if res.summary["outcome"] in ("collision", "plant_error") else 0)
+
+
+def _with_trigger(case, trigger: str):
+    """The case with ``[planner] trigger`` set from ``--trigger``."""
+    import dataclasses
+
+    triggers = ("detection", "last-point")
+    if trigger not in triggers:
+        raise SwerveError(f"--trigger must be one of {', '.join(triggers)}, got {trigger!r}")
+    sc = case.scenario
+    planner = sc.planner.model_copy(update={"trigger": trigger})
+    return dataclasses.replace(case, scenario=sc.model_copy(update={"planner": planner}))
 
 
 def _commonroad_case(path: str, plant, speed_kmh, at_m: list[float], lanes: list[str],
@@ -235,10 +261,10 @@ def _size(text: str) -> tuple[float, float]:
     except ValueError:
         raise SwerveError(f"--obstacle-size must be LENGTHxWIDTH in m (e.g. 4.5x1.8), got "
                           f"{text!r}") from None
-    if not (math.isfinite(length) and math.isfinite(width) and 0.0 < length <= 30.0
-            and 0.0 < width <= 5.0):
-        raise SwerveError(f"--obstacle-size must have a length in (0, 30] m and a width in "
-                          f"(0, 5] m, got {text!r}")
+    if not (math.isfinite(length) and math.isfinite(width) and 0.0 < length <= 50.0
+            and 0.0 < width <= 50.0):
+        raise SwerveError(f"--obstacle-size must have a length and a width in (0, 50] m, got "
+                          f"{text!r}")
     return length, width
 
 
@@ -292,7 +318,7 @@ def _print_run(s: dict, report: Path, static: dict | None) -> None:
     t.add_column("quantity")
     t.add_column("value")
     rows = [("verdict / side", f"{s['verdict']} / {s['side']}"),
-            ("time to collision at detection", _opt(s["ttc_s"], "s")),
+            ("time to collision at the first plan", _opt(s["ttc_s"], "s")),
             ("last point to brake / to steer", f"{_opt(s['last_point_to_brake_m'], 'm')} / "
                                                 f"{_opt(s['last_point_to_steer_m'], 'm')}"),
             ("max / RMS tracking error", f"{100 * s['max_tracking_error_m']:.1f} / "
@@ -315,6 +341,14 @@ def _print_run(s: dict, report: Path, static: dict | None) -> None:
     if static is not None:
         rows.append(("static-only plan", f"{static['outcome']}, max error "
                                          f"{100 * static['max_tracking_error_m']:.1f} cm"))
+    from swerve.report.key_numbers import DISAGREE, key_lines
+
+    # what happened, in the report's words: contacts, what ended the run, the oracles
+    for label, text, css in key_lines(s):
+        if label in ("collision", "note", "run ended", "swerve oracle",
+                     "CommonRoad drivability checker", "oracles disagree"):
+            red = css == DISAGREE or label == "collision"
+            rows.append((f"[red]{label}[/red]" if red else label, text))
     for a, b in rows:
         t.add_row(a, b)
     Console().print(t)
@@ -408,7 +442,10 @@ def sweep(
     try:
         if plant is not None and plant not in PLANTS:
             raise SwerveError(f"--plant must be one of {', '.join(PLANTS)}, got {plant!r}")
-        name = check_source(scenario)
+        from swerve.scenarios.names import safe_name
+
+        name = safe_name(check_source(scenario))
+
         def values(axis: str, spec: str) -> tuple:
             opt, lo, hi, lo_open = GRID_LIMITS[axis]
             return parse_values(spec, opt, lo, hi, lo_open=lo_open)

@@ -36,8 +36,9 @@ def test_moving_and_rotated_obstacles():
 def test_velocity_changes_of_a_track():
     o = Obstacle(s=30.0, y=3.0, length=4.0, width=2.0)
     assert not independent_check(straight(), EGO, [o]).collision
-    track = ObstacleTrack(o, ((0.5, 0.0, -3.0), (1.3, 0.0, 0.0)))  # steps into the lane
+    # steps into the lane
+    track = ObstacleTrack.from_obstacle(o, ((0.5, 0.0, -3.0), (1.3, 0.0, 0.0)))
     s, y = track.pose(np.array([0.0, 0.5, 1.0, 2.0]))
     assert y == pytest.approx([3.0, 3.0, 1.5, 0.6])
     assert independent_check(straight(), EGO, [track]).collision
-    assert track.state_at(1.0).v_y == -3.0 and track.state_at(2.0).v_y == 0.0
+    assert track.report(1.0, 0.0).v_y == -3.0 and track.report(2.0, 0.0).v_y == 0.0

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from swerve.errors import PlanningError
+from swerve.errors import PlanningError, SwerveError
 from swerve.planning import (
     EgoState,
     NoThreat,
@@ -47,7 +47,7 @@ def test_bad_obstacle(field, value):
                                          ("y_step", 0.0), ("T_step", NAN), ("n_max", 0),
                                          ("n_max", 2.5), ("policy", "swerve"),
                                          ("accel_margin", 1.5), ("edge_margin", -1.0),
-                                         ("search", "magic"), ("side_hysteresis", 1.0)])
+                                         ("search", "magic"), ("side_hysteresis", 1.5)])
 def test_bad_config(field, value):
     kw = dict(mu=0.9, T_min=1.25, T_r=0.2)
     kw[field] = value
@@ -89,7 +89,7 @@ def test_obstacle_behind_is_no_threat_not_an_error():
 
 def test_track_changes_must_be_ordered():
     o = Obstacle(20.0, 0.0, 4.0, 2.0)
-    with pytest.raises(PlanningError, match="must not decrease"):
-        ObstacleTrack(o, ((2.0, 1.0, 0.0), (1.0, 1.0, 0.0)))
-    with pytest.raises(PlanningError, match=r"track.changes\[0\].v_y"):
-        ObstacleTrack(o, ((1.0, 1.0, NAN),))
+    with pytest.raises(SwerveError, match="must not decrease"):
+        ObstacleTrack.from_obstacle(o, ((2.0, 1.0, 0.0), (1.0, 1.0, 0.0)))
+    with pytest.raises(SwerveError, match=r"change\[0\].v_y"):
+        ObstacleTrack.from_obstacle(o, ((1.0, 1.0, NAN),))

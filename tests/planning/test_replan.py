@@ -28,7 +28,7 @@ def drive(rp: Replanner, track_list, t_end, dt=0.01, v=V, length=4.671, width=1.
         ego = EgoState(v=v, y=y, psi=psi, rho=rho, length=length, width=width, s=s)
         obs = []
         for tr in track_list:
-            o = tr.state_at(t)
+            o = tr.report(t, 0.0)
             obs.append(Obstacle(o.s - s, o.y, o.length, o.width, o.v_x, o.v_y, o.heading,
                                 o.obstacle_id if hasattr(o, "obstacle_id") else o.id))
         verdict = rp.update(t, ego, obs)
@@ -49,7 +49,7 @@ def min_clearance(log, tracks, length=4.671, width=1.83):
                 (length / 2, -width / 2))]
         ego = shapely.Polygon(pts)
         for tr in tracks:
-            o = tr.state_at(t)
+            o = tr.report(t, 0.0)
             L = o.bbox[0]
             box = shapely.box(o.s, o.y - o.width / 2, o.s + L, o.y + o.width / 2)
             best = min(best, ego.distance(box))
@@ -63,7 +63,7 @@ def test_scenario_2_merging_car_changes_its_lateral_speed():
     road = RoadLimits(left=5.25, right=-5.25)
     car = Obstacle(s=40.0, y=-3.5, length=4.5, width=1.8, v_x=50 / 3.6, v_y=0.8, id="merger")
     t_turn = (53.0 - 40.0) / car.v_x  # its rear reaches the 53 m mark
-    track = ObstacleTrack(car, ((t_turn, car.v_x, 1.8),))
+    track = ObstacleTrack.from_obstacle(car, ((t_turn, car.v_x, 1.8),))
     rp = Replanner(road, CFG)
     log = drive(rp, [track], 5.0)
     first = log[0][5]
@@ -137,20 +137,37 @@ def test_hysteresis_reduces_side_flips_under_a_noisy_track():
 
 
 def test_side_hysteresis_rule():
-    """Keep the preferred side unless the other's peak curvature is lower by > 20 %."""
+    """side_hysteresis 0.2: keep the preferred side unless the other's peak curvature is lower
+    by > 20 %; the default (1): keep it whenever it is feasible."""
+    import dataclasses
+
     from swerve.planning.planner import plan_from
 
     road = RoadLimits(left=5.25, right=-5.25)
     ego = EgoState(v=V)
+    cfg = dataclasses.replace(CFG, side_hysteresis=0.2)
     for y_obs, expect_kept in ((0.05, True), (0.6, False)):
         obs = [Obstacle(45.0, y_obs, 4.5, 1.8)]
-        free = plan_from(ego, road, obs, CFG)
+        free = plan_from(ego, road, obs, cfg)
         assert free.side == "right"
         left, right = free.candidates
-        kept = plan_from(ego, road, obs, CFG, prefer_side="left")
+        kept = plan_from(ego, road, obs, cfg, prefer_side="left")
         ratio = right.rho_peak / left.rho_peak
         assert (ratio > 0.8) == expect_kept
         assert kept.side == ("left" if expect_kept else "right")
+        committed = plan_from(ego, road, obs, CFG, prefer_side="left")
+        assert committed.side == "left"  # feasible: the committed side stays
+
+
+def test_committed_side_changes_only_when_infeasible():
+    """A car appears alongside in the committed (left) lane: the re-plan goes right."""
+    from swerve.planning.planner import plan_from
+
+    road = RoadLimits(left=5.25, right=-5.25)
+    ego = EgoState(v=V)
+    obs = [Obstacle(45.0, 0.05, 4.5, 1.8), Obstacle(-3.0, 3.5, 4.5, 1.8, v_x=V)]
+    v = plan_from(ego, road, obs, CFG, prefer_side="left")
+    assert isinstance(v, Avoid) and v.side == "right"
 
 
 def test_same_verdict_object_while_nothing_changes():

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swerve.planning import Avoid, Brake
 from swerve.planning.peers.base import PeerPlan
 from swerve.report.run_plots import (
     commonroad_obstacle_outlines,
@@ -78,8 +79,9 @@ def _peer_run(run):
                                   "curved", *COMMONROAD, "zam_over+peer"])
 def test_every_run_gets_its_figures(runs, name, tmp_path):
     run = _peer_run(runs("zam_over")) if name == "zam_over+peer" else runs(name)
-    if name == "tutorial":
-        assert not run.tracks and not run.events  # its only car is behind the ego: ignored
+    if name == "tutorial":  # its only car starts behind the ego car: a road user, no threat
+        assert [tr.id for tr in run.tracks] == [42]
+        assert all(not isinstance(e.verdict, Avoid | Brake) for e in run.events)
     figs = plot_run(run, tmp_path, label="test")
     assert [p.name for p, _ in figs] == list(FIGURES)
     for p, caption in figs:
@@ -184,12 +186,11 @@ def test_lanelets_in_road_coordinates(runs):
 
 
 def test_commonroad_obstacles_drawn_from_the_file(runs):
-    """The map view's CommonRoad shapes at t = 0: every obstacle of the file, also the one the
-    import left out (the tutorial's car behind the ego), where the file has it."""
+    """The map view's CommonRoad shapes at t = 0: every obstacle of the file (the tutorial's
+    car behind the ego), where the file has it."""
     run = runs("tutorial")
     outlines = commonroad_obstacle_outlines(run)
-    ignored = {o["id"] for o in run.summary["ignored_obstacles"]}
-    assert ignored and ignored <= {i for i, _ in outlines}
+    assert {i for i, _ in outlines} == {tr.id for tr in run.tracks} == {42}
     for i, P in outlines:
         ob = run.commonroad.scenario.obstacle_by_id(i)
         centre = np.asarray(ob.initial_state.position)

@@ -112,23 +112,28 @@ def test_zam_over_imports_its_road_limits_and_obstacle():
     assert case.limits.curvature == pytest.approx(k_mean, abs=2e-5)
 
 
-def test_deu_test_imports_its_limits_the_parked_car_and_ignores_the_car_behind():
+def test_deu_test_imports_its_limits_the_parked_car_and_the_car_behind():
     case = load_commonroad(DEU)
     (left, right), _, front = _expected_limits(DEU, 1, 2, case)
     assert (case.limits.left, case.limits.right) == pytest.approx((left, right), abs=1e-6)
     assert (left, right) == pytest.approx((6.0, -2.0))  # two 4 m lanes, ego lane centre y = 2
     assert case.lateral_offset == pytest.approx(0.1)  # the ego at y = 2.1
-    # the parked car: 4.5 x 2 m at (65, 2.25), 0.3 rad to the road -> its road-aligned box
+    # the parked car: 4.5 x 2 m at (65, 2.25), 0.3 rad to the road: its exact rectangle, and
+    # its road-aligned box for the planner
     a = 0.3
     L, W = 4.5 * math.cos(a) + 2.0 * math.sin(a), 4.5 * math.sin(a) + 2.0 * math.cos(a)
-    (tr,) = case.tracks
-    assert (tr.length, tr.width) == pytest.approx((L, W), abs=1e-6)
+    tracks = {tr.id: tr for tr in case.tracks}
+    assert set(tracks) == {6, 7}  # every obstacle of the file, the car behind included
+    tr = tracks[7]
+    assert (tr.length, tr.width, tr.heading) == pytest.approx((4.5, 2.0, a), abs=1e-9)
     assert tr.y0 == pytest.approx(0.25, abs=1e-6)
-    assert tr.s0 == pytest.approx(65.0 - L / 2 - (35.1 + VEH.cog_to_front), abs=1e-6)
-    info = case.summary_extra["commonroad"]["obstacles"][0]
-    assert info["commonroad_id"] == 7 and info["heading_rad"] == pytest.approx(a, abs=1e-9)
-    ignored = case.summary_extra["ignored_obstacles"]
-    assert [o["id"] for o in ignored] == [6] and "behind" in ignored[0]["reason"]
+    seen = tr.report(0.0, 0.0)
+    assert seen.bbox == pytest.approx((L, W), abs=1e-6)
+    assert seen.s == pytest.approx(65.0 - L / 2 - (35.1 + VEH.cog_to_front), abs=1e-6)
+    info = {o["commonroad_id"]: o for o in case.summary_extra["commonroad"]["obstacles"]}
+    assert info[7]["heading_rad"] == pytest.approx(a, abs=1e-9)
+    assert info[7]["at_start"] == "ahead" and info[6]["at_start"] == "behind"
+    assert case.summary_extra["ignored_obstacles"] == []
 
 
 def _cli_json(args, tmp_path):
@@ -234,10 +239,26 @@ def test_zam_over_at_90_kmh_cannot_avoid_its_own_obstacle():
 
 
 def test_deu_test_avoided_at_its_own_speed():
-    s = run_case(load_commonroad(DEU)).summary
+    """Planned at detection (the paper's trigger) it swerves on the road; with the CommonRoad
+    default, the last point, the swerve is the quickest one to the road edge and the car's
+    tracking error takes a corner beyond it: both oracles say so."""
+    det = _with_trigger(load_commonroad(DEU), "detection")
+    s = run_case(det).summary
     assert s["outcome"] == "avoided" and s["min_clearance_m"] > 0.0
     assert s["road_departure_m"] == 0.0
     _check_oracles(s, collision_free=True, on_road=True)
+    late = run_case(load_commonroad(DEU)).summary
+    assert late["outcome"] == "avoided" and late["collisions"] == []
+    assert late["oracles"]["agree"] is True
+    _check_oracles(late, collision_free=True, on_road=late["road_departure_m"] == 0.0)
+
+
+def _with_trigger(case, trigger):
+    import dataclasses
+
+    sc = case.scenario
+    planner = sc.planner.model_copy(update={"trigger": trigger})
+    return dataclasses.replace(case, scenario=sc.model_copy(update={"planner": planner}))
 
 
 def test_injected_obstacles_join_the_commonroad_scenario():
@@ -305,7 +326,9 @@ def test_no_threat_commonroad_case(tmp_path):
     res, s = _cli_json([TUT], tmp_path)
     assert res.exit_code == 0, res.output
     assert s["outcome"] == "no_threat"
-    assert [o["id"] for o in s["ignored_obstacles"]] == [42]
+    assert s["ignored_obstacles"] == []  # the car behind is a road user like any other
+    assert [o["commonroad_id"] for o in s["commonroad"]["obstacles"]] == [42]
+    assert s["collisions"] == [] and s["oracles"]["agree"] is True
     for f in ("summary.json", "trajectory.csv", "obstacles.csv", "report.html"):
         assert (tmp_path / f).stat().st_size > 0, f
 
@@ -350,14 +373,14 @@ def test_refused_when_the_road_curvature_varies_too_much():
     _one_line_exit_2(runner.invoke(app, ["run", str(A9)]), "curvature", "DEU_A9-3_1_T-1.xml")
 
 
-def test_alongside_obstacles_are_left_out_and_an_overlapping_one_refused(tmp_path):
+def test_alongside_obstacles_are_road_users_and_an_overlapping_one_refused(tmp_path):
     pos = "<x>65.0</x>\n          <y>2.25</y>"
     assert pos in DEU.read_text()
     beside = _modified(tmp_path, DEU, pos, "<x>36.0</x>\n          <y>6.0</y>")
     case = load_commonroad(beside)
-    assert case.tracks == ()
-    assert {o["id"]: o["reason"] for o in case.summary_extra["ignored_obstacles"]}[7].startswith(
-        "alongside")
+    info = {o["commonroad_id"]: o for o in case.summary_extra["commonroad"]["obstacles"]}
+    assert info[7]["at_start"] == "alongside" and 7 in {tr.id for tr in case.tracks}
+    assert case.summary_extra["ignored_obstacles"] == []
     on_ego = _modified(tmp_path, DEU, pos, "<x>36.0</x>\n          <y>2.1</y>")
     with pytest.raises(UnsupportedScenario, match="obstacle 7 overlaps the ego car"):
         load_commonroad(on_ego)

@@ -42,7 +42,10 @@ Defaults (``PlannerConfig``) and why:
   obstacle that blocks only intermediate shifts).
 - ``policy = "steer-first"`` (the paper's scenarios); ``"brake-first"`` brakes when slowing to
   the obstacle's speed (a full stop for a static one) keeps ``y_safe`` of the gap.
-- ``side_hysteresis = 0.2``; ``edge_margin = 0``; ``station_tol = 0.01`` m.
+- ``side_hysteresis = 1``: a re-plan keeps the committed side unless that side has become
+  infeasible (a swerve that reverses mid-way is the harder manoeuvre); below 1, it may also
+  switch when the other side's peak curvature is lower by more than that fraction.
+- ``edge_margin = 0``; ``station_tol = 0.01`` m.
 - ``rho_rate_max = inf`` (the paper): the largest curvature rate [1/(m s)] a manoeuvre may
   ask for, what the steering rate limit allows through the controller
   (:func:`swerve.control.design.steering.curvature_rate_limit`, which ``swerve run`` uses).
@@ -50,11 +53,20 @@ Defaults (``PlannerConfig``) and why:
   every candidate of Algorithm 1 must keep it.
 Ties between the sides go left.
 
-Beyond the paper: several obstacles (every collision area must be cleared; obstacles not
-slower but alongside the ego car also constrain the swerve), non-zero initial heading and
+Every road user counts: obstacles ahead, alongside and behind, in every lane, each with its
+constant-velocity prediction. Those slower than the ego car and on its current path are the
+threats (collision areas, eq. 12-14); every one of them, a car alongside in the target lane or
+a faster one coming from behind, gets a collision polygon over the time it can overlap the ego
+car longitudinally (the ego car holds the target offset after the manoeuvre), so a side whose
+corridor is occupied, or will be reached while the ego car is in it, has no collision-free
+candidate; with no side free the verdict is ``Brake``. An obstacle behind the ego car that is
+not faster cannot meet it and is ignored.
+
+Beyond the paper: several obstacles (every collision area must be cleared), non-zero initial
+heading and
 curvature (first quarter wave rho0 -> rho1), constant road curvature (asymmetric limits ->
-case 2), re-planning (:class:`Replanner`). Not covered: faster obstacles coming from behind,
-obstacles that change velocity (re-planning handles the change when it is tracked).
+case 2), re-planning (:class:`Replanner`). Not covered: obstacles that change velocity
+(re-planning handles the change when it is tracked).
 """
 
 from swerve.planning.bench import bench_plan

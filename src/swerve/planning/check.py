@@ -1,10 +1,12 @@
-"""Independent space-time collision check (issue item 7), with shapely.
+"""Independent space-time collision check, with shapely.
 
 It shares nothing with the collision-area code: the ego footprint (an oriented rectangle
-centred on the planned path, heading psi(t), front bumper at v t) and each obstacle's true
-footprint (its own heading, constant velocity or an :class:`ObstacleTrack` with velocity
-changes) are sampled every ``dt`` and measured with ``shapely.distance``. The frame is the
-plan's: t from the planning instant, s from the ego front bumper at that instant.
+centred on the planned path, heading psi(t), front bumper at v t) and each road user's true
+footprint (an ``Obstacle``: its own heading, constant velocity; or the
+:class:`~swerve.obstacles.ObstacleTrack` of one ahead, alongside or behind, with velocity
+changes, recorded motion and a time on the map) are sampled every ``dt`` and measured with
+``shapely.distance``. The frame is the plan's: t from the planning instant, s from the ego
+front bumper at that instant.
 """
 
 from __future__ import annotations
@@ -31,19 +33,24 @@ class Clearance:
 
 
 def _track(o) -> ObstacleTrack:
-    return o if isinstance(o, ObstacleTrack) else ObstacleTrack(o)
+    return o if isinstance(o, ObstacleTrack) else ObstacleTrack.from_obstacle(o)
 
 
 def default_horizon(path: Path, ego: EgoState, obstacles) -> float:
-    """Until the ego rear has passed every slower obstacle (and the manoeuvre is over) + 1 s."""
+    """Until the ego rear has passed every slower obstacle, every faster one has passed the ego
+    front (and the manoeuvre is over), + 1 s."""
     t_end = path.t_finish
     for o in obstacles:
         tr = _track(o)
-        vxs = [tr.obstacle.v_x] + [c[1] for c in tr.changes]
-        L = tr.obstacle.bbox[0]
+        vxs = tr.speeds_x()
+        L = max(tr.length, tr.width)
+        rear = tr.s0 + 0.5 * tr.length - 0.5 * L  # gap to the rear of any yawed footprint
         dv = path.v - min(vxs)
-        if dv > 1e-6:
-            t_end = max(t_end, (max(tr.obstacle.s, 0.0) + L + ego.length) / dv)
+        if dv > 1e-6:  # slower: until the ego rear has passed its front
+            t_end = max(t_end, (max(rear, 0.0) + L + ego.length) / dv)
+        dv = max(vxs) - path.v
+        if dv > 1e-6 and rear < 0.0:  # faster and behind: until its rear has passed the front
+            t_end = max(t_end, -rear / dv)
     return min(t_end + 1.0, 60.0)
 
 
@@ -63,13 +70,13 @@ def independent_check(subject: Path | Maneuver, ego: EgoState,
     best = Clearance(math.inf, False, math.nan, None)
     for j, o in enumerate(obstacles):
         tr = _track(o)
-        s, y = tr.pose(ts)
-        L = tr.obstacle.bbox[0]
-        ob = tr.obstacle
-        xy = rectangle_corners(s + 0.5 * L, y, np.full_like(ts, ob.heading), ob.length, ob.width)
+        s, y, yaw = tr.footprint(ts)
+        xy = rectangle_corners(s, y, yaw, tr.length, tr.width)
         d = shapely.distance(ego_polys, shapely.polygons(xy))
         hit = shapely.intersects(ego_polys, shapely.polygons(xy))
-        d = np.where(hit, 0.0, d)
+        there = tr.exists(ts)
+        d = np.where(there, np.where(hit, 0.0, d), np.inf)
+        hit = hit & there
         i = int(np.argmin(d))
         if d[i] < best.min_distance:
             best = Clearance(float(d[i]), bool(hit.any()), float(ts[i]), j)

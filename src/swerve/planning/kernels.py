@@ -754,9 +754,8 @@ def build_poly(obs_row, ys, v, L_e, e, t_cap, P, meta, j):
     y = obs_row[3]
     vx = obs_row[4]
     vy = obs_row[5]
-    if gap + L <= 0.0:  # entirely behind the ego front bumper: ignored (documented)
-        meta[j, 1] = 0.0
-        return
+    # an obstacle behind the ego car that is not faster has no window (t2 <= 0); one coming
+    # from behind, or alongside, has one like any other
     t1, t2 = window(gap - ys, L + 2.0 * ys, v, vx, L_e, e, t_cap)
     if t1 != t1:
         meta[j, 1] = 0.0

@@ -7,8 +7,10 @@ new or its velocity changed by more than ``dv_threshold`` (or the ego speed by m
 (and stays on the road) is kept: a noisy track alone never changes the reference. When it must
 change, the new plan starts from the active reference: its prefix is the old reference on
 [now, now + T_r] and the new manoeuvre starts from the old (y, psi, rho) at now + T_r, so the
-previewed curvature stays continuous. The side is kept unless the other side's peak curvature
-is lower by more than ``config.side_hysteresis`` (20 %) or the current side became infeasible.
+previewed curvature stays continuous. The committed side is kept unless it has become
+infeasible (``config.side_hysteresis`` = 1, the default; below 1 also when the other side's peak
+curvature is lower by more than that fraction), and Algorithm 1 gives the softest
+collision-free candidate of the new situation, never a harder manoeuvre than it needs.
 """
 
 from __future__ import annotations

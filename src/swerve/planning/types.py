@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swerve.errors import PlanningError, check_range
+from swerve.obstacles import MAX_SIZE_M, ObstacleTrack, road_box  # noqa: F401 (re-export)
 from swerve.planning import kernels as kn
 from swerve.vehicle.actuator import BrakeParams
 from swerve.vehicle.params import COMPACT_SEDAN, VehicleParams
@@ -86,8 +87,8 @@ class Obstacle:
     def __post_init__(self) -> None:
         _chk("obstacle.s", self.s, unit="m")
         _chk("obstacle.y", self.y, unit="m")
-        _chk("obstacle.length", self.length, 0.0, 50.0, lo_open=True, unit="m")
-        _chk("obstacle.width", self.width, 0.0, 20.0, lo_open=True, unit="m")
+        _chk("obstacle.length", self.length, 0.0, MAX_SIZE_M, lo_open=True, unit="m")
+        _chk("obstacle.width", self.width, 0.0, MAX_SIZE_M, lo_open=True, unit="m")
         _chk("obstacle.v_x", self.v_x, -100.0, 100.0, unit="m/s")
         _chk("obstacle.v_y", self.v_y, -50.0, 50.0, unit="m/s")
         _chk("obstacle.heading", self.heading, -math.pi, math.pi, unit="rad")
@@ -98,56 +99,13 @@ class Obstacle:
     @property
     def bbox(self) -> tuple[float, float]:
         """(L, W) of the road-aligned bounding box: the heading folded in (section III-A)."""
-        c = abs(math.cos(self.heading))
-        s = abs(math.sin(self.heading))
-        return self.length * c + self.width * s, self.length * s + self.width * c
+        L, W = road_box(self.length, self.width, self.heading)
+        return float(L), float(W)
 
     def moved(self, t: float) -> Obstacle:
         """The obstacle t later at constant velocity, gap measured from the ego's t=0 front."""
         return Obstacle(self.s + self.v_x * t, self.y + self.v_y * t, self.length, self.width,
                         self.v_x, self.v_y, self.heading, self.id)
-
-
-@dataclass(frozen=True, slots=True)
-class ObstacleTrack:
-    """An obstacle whose velocity changes: ``changes`` = ((t, v_x, v_y), ...), t ascending."""
-
-    obstacle: Obstacle
-    changes: tuple[tuple[float, float, float], ...] = ()
-
-    def __post_init__(self) -> None:
-        last = -math.inf
-        for i, ch in enumerate(self.changes):
-            t = _chk(f"track.changes[{i}].t", ch[0], 0.0, unit="s")
-            _chk(f"track.changes[{i}].v_x", ch[1])
-            _chk(f"track.changes[{i}].v_y", ch[2])
-            if t < last:
-                raise PlanningError(f"track.changes[{i}].t must not decrease, got {t!r}")
-            last = t
-
-    def pose(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(gap of the bbox rear, centre y) at times t, piecewise constant velocity."""
-        t = np.asarray(t, dtype=float)
-        o = self.obstacle
-        s = o.s + o.v_x * t
-        y = o.y + o.v_y * t
-        vx, vy = o.v_x, o.v_y
-        for tc, vx2, vy2 in self.changes:
-            dt = np.maximum(t - tc, 0.0)
-            s = s + (vx2 - vx) * dt
-            y = y + (vy2 - vy) * dt
-            vx, vy = vx2, vy2
-        return s, y
-
-    def state_at(self, t: float) -> Obstacle:
-        """The obstacle as a tracker would report it at time t (gap from the ego's t=0 front)."""
-        s, y = self.pose(np.array([t]))
-        o = self.obstacle
-        vx, vy = o.v_x, o.v_y
-        for tc, vx2, vy2 in self.changes:
-            if t >= tc:
-                vx, vy = vx2, vy2
-        return Obstacle(float(s[0]), float(y[0]), o.length, o.width, vx, vy, o.heading, o.id)
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,7 +143,7 @@ class PlannerConfig:
     accel_margin: float = 0.94
     edge_margin: float = 0.0
     brake: BrakeParams = field(default_factory=BrakeParams)
-    side_hysteresis: float = 0.2
+    side_hysteresis: float = 1.0
     station_tol: float = 0.01
     search: str = "linear"
     rho_rate_max: float = math.inf
@@ -215,7 +173,7 @@ class PlannerConfig:
         _chk("config.edge_margin", self.edge_margin, 0.0, 5.0, unit="m")
         if not isinstance(self.brake, BrakeParams):
             raise PlanningError(f"config.brake must be a BrakeParams, got {self.brake!r}")
-        _chk("config.side_hysteresis", self.side_hysteresis, 0.0, 1.0, hi_open=True)
+        _chk("config.side_hysteresis", self.side_hysteresis, 0.0, 1.0)
         _chk("config.station_tol", self.station_tol, 1e-4, 0.5, unit="m")
         object.__setattr__(self, "_row", np.array([
             self.mu, self.T_min, self.y_safe, self.y_step, self.T_step, self.n_max,

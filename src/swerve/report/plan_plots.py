@@ -29,7 +29,8 @@ def plot_plan(verdict, ego, road, obstacles, out_png, title: str = "",
     # footprints are drawn every ``footprint_dt`` seconds with the same shade at the same time.
     out_png = FsPath(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
-    tracks = [o if isinstance(o, ObstacleTrack) else ObstacleTrack(o) for o in obstacles]
+    tracks = [o if isinstance(o, ObstacleTrack) else ObstacleTrack.from_obstacle(o)
+              for o in obstacles]
     s0 = ego.s
     paths = []
     if isinstance(verdict, Avoid):
@@ -47,9 +48,12 @@ def plot_plan(verdict, ego, road, obstacles, out_png, title: str = "",
     cmap = plt.get_cmap("viridis")
     s_lo = s0 - ego.length
     s_hi = s0 + ego.v * t_end + 5.0
-    for o in obstacles:
-        s_hi = max(s_hi, s0 + o.s + o.bbox[0] + 5.0)
-    y_obs = [o.y for o in obstacles]
+    for tr in tracks:  # road users behind and alongside are drawn too
+        s_c, _, _ = tr.footprint(ts)
+        s_hi = max(s_hi, s0 + float(s_c[0]) + tr.length + 5.0)
+        s_lo = min(s_lo, s0 + float(np.min(s_c)) - tr.length - 2.0)
+    s_lo = max(s_lo, s0 - ego.length - 80.0)
+    y_obs = [tr.y0 for tr in tracks]
     y_lo = min([road.right - 1.0, *[y - 2.0 for y in y_obs]])
     y_hi = max([road.left + 1.0, *[y + 2.0 for y in y_obs]])
     y_span = y_hi - y_lo
@@ -70,14 +74,15 @@ def plot_plan(verdict, ego, road, obstacles, out_png, title: str = "",
                                 label="collision area (eq. 12-14)" if a.index == 0 else None))
     # obstacle footprints
     for j, tr in enumerate(tracks):
-        s_r, y_c = tr.pose(ts)
-        L = tr.obstacle.bbox[0]
+        s_c, y_c, yaw = tr.footprint(ts)
+        there = tr.exists(ts)
         for i, t in enumerate(ts):
-            xy = _rect(s0 + s_r[i] + 0.5 * L, y_c[i], tr.obstacle.heading, tr.obstacle.length,
-                       tr.obstacle.width)
+            if not there[i]:
+                continue
+            xy = _rect(s0 + s_c[i], y_c[i], yaw[i], tr.length, tr.width)
             ax.add_patch(MplPolygon(xy, closed=True, fill=False, ec=cmap(t / max(t_end, 1e-9)),
                                     lw=0.8, ls="--"))
-        ax.annotate(f"obstacle {j}", (s0 + s_r[0] + 0.5 * L, y_c[0]), fontsize=8, ha="center",
+        ax.annotate(f"obstacle {j}", (s0 + s_c[0], y_c[0]), fontsize=8, ha="center",
                     va="center", color="C3")
     # planned paths and ego footprints
     for label, m, color, ls in paths:

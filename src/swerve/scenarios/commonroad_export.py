@@ -75,6 +75,7 @@ from swerve.scenarios.commonroad_build import (
     commonroad_case_for_run,
     initial_step,
     solution_for_run,
+    vehicle_type_for,
 )
 
 RESOLUTION = 1e-3
@@ -330,11 +331,17 @@ def check_collisions(scenario, ego: EgoMotion, k0: int = 0) -> dict:
     """Continuous collision check of the ego footprint against every obstacle of ``scenario``
     (sim time t is CommonRoad step ``k0 + t / dt``)."""
     dt = float(scenario.dt)
-    obstacles = []
+    obstacles, errors = [], []
     for o in scenario.obstacles:
-        ob = _Obstacle(o, ego, k0, dt)
-        if ob.kind == "static" or ob.tvo is not None:
-            obstacles.append(ob)
+        try:  # one obstacle the checker cannot take must not cost the others
+            ob = _Obstacle(o, ego, k0, dt)
+            if ob.kind == "static" or ob.tvo is not None:
+                if ob.collision_object() is None:
+                    raise ParameterError("no collision object for its shape")
+                obstacles.append(ob)
+        except Exception as e:  # noqa: BLE001 - reported per obstacle
+            errors.append({"obstacle_id": int(o.obstacle_id),
+                           "error": f"{type(e).__name__}: {e}"})
     ego_tvo = ego.tvo()
     ego_swept = _sweep(ego_tvo)
     cc = pycrcc.CollisionChecker()
@@ -364,7 +371,12 @@ def check_collisions(scenario, ego: EgoMotion, k0: int = 0) -> dict:
     coarse = pycrcc.TimeVariantCollisionObject(k0)
     for t in steps.tolist():
         coarse.append_obstacle(ego.box(t))
-    discrete_free = not create_collision_checker(scenario).collide(coarse)
+    try:
+        discrete_free = bool(not create_collision_checker(scenario).collide(coarse))
+    except Exception as e:  # noqa: BLE001 - the plain check is a comparison only
+        discrete_free = None
+        errors.append({"obstacle_id": None, "error": f"plain 0.1 s check: {type(e).__name__}: "
+                                                     f"{e}"})
     methods = sorted({ob.kind for ob in obstacles})
     return {
         "collision_free": first is None,
@@ -372,7 +384,8 @@ def check_collisions(scenario, ego: EgoMotion, k0: int = 0) -> dict:
         "obstacle_id": None if who is None else who.id,
         "contact_confirmed": confirmed,
         "candidate_intervals": candidates,
-        "discrete_collision_free": bool(discrete_free),
+        "discrete_collision_free": discrete_free,
+        "errors": errors,
         "method": (f"OBB-sum swept boxes on the {ego.h * 1e3:g} ms log grid, bisection to "
                    f"{RESOLUTION * 1e3:g} mm; obstacle kinds: {', '.join(methods) or 'none'}"),
     }
@@ -424,9 +437,11 @@ def _check_frame(case: CommonRoadCase, ego: EgoMotion, run) -> None:
             f"the scenario's frame")
 
 
-def commonroad_oracles(run, case: CommonRoadCase | None = None) -> dict:
+def commonroad_oracles(run, case: CommonRoadCase | None = None,
+                       road_until_s: float | None = None) -> dict:
     """The drivability checker's verdicts on a run: ``commonroad_collision_free``,
-    ``commonroad_on_road`` and the details under ``commonroad``."""
+    ``commonroad_on_road`` and the details under ``commonroad``; road compliance only up to
+    ``road_until_s`` when given (the ego front bumper leaves the mapped road there)."""
     t0 = time.perf_counter()
     case = case or commonroad_case_for_run(run)
     built = case.source.startswith(BUILT_SOURCE)
@@ -436,10 +451,17 @@ def commonroad_oracles(run, case: CommonRoadCase | None = None) -> dict:
     coll = check_collisions(case.scenario, ego, initial_step(case))
     if built and coll["obstacle_id"] is not None:
         coll["swerve_obstacle_id"] = coll["obstacle_id"] - OBSTACLE_ID0
-    road = check_road(case.scenario, ego)
+    road_ego = ego
+    if road_until_s is not None:
+        k = max(int(np.searchsorted(ego.t, road_until_s + _T_EPS)), 2)
+        road_ego = EgoMotion(ego.t[:k], ego.x[:k], ego.y[:k], ego.yaw[:k], ego.length,
+                             ego.width)
+    road = check_road(case.scenario, road_ego)
+    road["checked_until_s"] = float(road_ego.t[-1])
     return {
         "commonroad_collision_free": coll["collision_free"],
         "commonroad_on_road": road["on_road"],
+        "goal_reached": goal_reached(run, case),
         "commonroad": {
             "scenario_id": str(case.scenario.scenario_id),
             "source": case.source,
@@ -452,6 +474,37 @@ def commonroad_oracles(run, case: CommonRoadCase | None = None) -> dict:
     }
 
 
+def goal_reached(run, case: CommonRoadCase) -> bool | None:
+    """Whether a state of the executed (ST) trajectory lies in the planning problem's goal
+    region (commonroad-io ``GoalRegion.is_reached``); None when there is no goal to check."""
+    from swerve.scenarios.commonroad_build import solution_trajectory
+
+    goal = getattr(case.planning_problem, "goal", None)
+    if goal is None or not goal.state_list:
+        return None
+    try:
+        states = solution_trajectory(run, case).state_list
+        return any(goal.is_reached(st) for st in states)
+    except (ValueError, AttributeError, TypeError):  # a goal on fields ST states lack
+        return None
+
+
+def _name_vehicle(path: Path, run) -> None:
+    """Say in the solution file which vehicle was simulated: CommonRoad's solution format only
+    names one of its own vehicle types (the nearest is written as ``vehicle_type``)."""
+    try:
+        veh = run.scenario.vehicle.params()
+        name = f"{run.scenario.vehicle.preset} ({veh.name}: {veh.length:g} m x {veh.width:g} m)"
+    except Exception:  # noqa: BLE001 - a run without swerve vehicle settings
+        return
+    text = path.read_text()
+    comment = (f"<!-- swerve: simulated vehicle {name}; the solution's vehicle_type is the "
+               f"CommonRoad vehicle type {vehicle_type_for(run).name} (CommonRoad names only "
+               f"its own vehicle types) -->")
+    head, sep, rest = text.partition("?>")
+    path.write_text(f"{head}{sep}\n{comment}{rest}" if sep else f"{comment}\n{text}")
+
+
 def write_commonroad(run, out_dir, case: CommonRoadCase | None = None) -> list[Path]:
     """Write the solution file and the scenario it was judged against into ``out_dir``."""
     out = Path(out_dir)
@@ -460,6 +513,7 @@ def write_commonroad(run, out_dir, case: CommonRoadCase | None = None) -> list[P
     sol = solution_for_run(run, case)
     CommonRoadSolutionWriter(sol).write_to_file(output_path=str(out), filename=SOLUTION_FILE,
                                                  overwrite=True)
+    _name_vehicle(out / SOLUTION_FILE, run)
     sc = case.scenario
     path = out / SCENARIO_FILE
     path.unlink(missing_ok=True)  # the writer prints "Replace file" otherwise

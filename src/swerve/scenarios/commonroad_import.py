@@ -30,26 +30,28 @@ objects. What becomes what, and the rules:
   acceleration the planner did not budget, and this keeps it inside the planner's grip reserve.
   Beyond that bound, and for a stretch that touches an intersection
   (``lanelet_network.intersections``), the scenario is refused: the planner models neither.
-- **Obstacles** (road coordinates: gap from the ego front bumper at t = 0, centre offset).
-  A static obstacle, and a dynamic one that never moves faster than ``YAW_MIN_SPEED``, is its
-  road-aligned bounding box in Frenet coordinates (any shape: rectangle, polygon, circle,
-  group), its heading relative to the road folded in. A moving one keeps its own length and
-  width; its predicted centre, in Frenet coordinates, becomes a piecewise-constant-velocity
-  track: a new segment (a ``MotionChange``, swerve re-plans on it) wherever the predicted
-  velocity departs by more than ``REPLAN_SPEED_TOL`` from the segment's constant velocity (the
-  secant over the segment, so the track meets the prediction at every change), and constant
-  velocity after the prediction ends. One that appears later is extrapolated back to t = 0 at
-  its first velocity and detected when it appears. Obstacles wholly behind the ego car, and
-  those alongside it at t = 0 (a track's rear must be ahead of the ego front bumper), are left
-  out and listed (``ignored_obstacles``); one that overlaps the ego car at t = 0 is refused.
+- **Obstacles**: every obstacle of the file, ahead, alongside and behind, in every lane, is
+  a track (:class:`swerve.obstacles.ObstacleTrack`, id = its CommonRoad id; road coordinates:
+  gap from the ego front bumper at t = 0, centre offset). Its truth is its recorded motion
+  (``samples``: the footprint centre and yaw at each state, a rectangle exactly as the
+  drivability checker places it, any other shape as its road-aligned box); a dynamic obstacle
+  exists from its first to its last state (recorded traffic enters and leaves the map), a
+  static one throughout. What the tracker reports to the planner is that position with a
+  velocity from a piecewise-constant fit of the prediction: a new segment (a
+  ``MotionChange``, swerve re-plans on it) wherever the predicted velocity departs by more
+  than ``REPLAN_SPEED_TOL`` from the segment's constant velocity (the secant over the
+  segment), constant velocity after the prediction ends. One that appears later is detected
+  when it appears. An obstacle that overlaps the ego car at t = 0 is refused.
 - **Injected obstacles** (:class:`InjectedObstacle`): static boxes ``at_m`` from the ego front
   bumper along the lane, centred on the ego lane or the lane left or right of it; they are
   also added to the commonroad-io scenario as ``StaticObstacle``s with new ids.
 - **Duration** (unless given): until the ego car, at its initial speed, has passed the last
-  tracked obstacle, plus ``PASS_MARGIN_S``, at most ``MAX_DURATION_S``; ``NO_OBSTACLE_DURATION_S``
-  without obstacles; shortened to end before the ego front (at its initial speed) leaves the
-  mapped road, when it has passed the last obstacle by then (off the map the lanelet network,
-  and so the drivability checker, has no road). The scenario's time horizon does not limit it.
+  obstacle (or it has left the map), plus ``PASS_MARGIN_S``, at most ``MAX_DURATION_S``;
+  ``NO_OBSTACLE_DURATION_S`` without obstacles. The run also ends when the ego front bumper
+  reaches the end of the mapped road (``ended_by = map_end``: off the map the lanelet network,
+  and so the drivability checker, has no road) or the recording ends (``recording_end``: the
+  last state of the file's dynamic obstacles), whichever is first. A given duration runs in
+  full.
 - **Friction**: 0.9 unless ``friction`` is given or the scenario's environment names its
   underground (``UNDERGROUND_FRICTION``).
 - **Frame**: the outputs are in the scenario's own Cartesian frame (``Case.frame`` identity);
@@ -68,6 +70,7 @@ from pathlib import Path as FilePath
 import numpy as np
 
 from swerve.errors import ScenarioError, check_range
+from swerve.obstacles import MotionChange, ObstacleTrack, TrackSamples, road_box
 from swerve.planning import PlannerConfig, RoadLimits
 from swerve.planning.peers.base import CommonRoadCase
 from swerve.road import Path
@@ -82,7 +85,6 @@ from swerve.scenarios.schema import (
     ScenarioMeta,
     VehicleTable,
 )
-from swerve.sim.obstacles import YAW_MIN_SPEED, MotionChange, ObstacleTrack
 from swerve.vehicle.params import G
 
 REPLAN_SPEED_TOL = 0.3
@@ -121,9 +123,9 @@ class InjectedObstacle:
 
     def __post_init__(self) -> None:
         check_range("obstacle at_m", self.at_m, 0.0, None, unit="m", err=ScenarioError)
-        check_range("obstacle length_m", self.length_m, 0.0, 30.0, lo_open=True, unit="m",
+        check_range("obstacle length_m", self.length_m, 0.0, 50.0, lo_open=True, unit="m",
                     err=ScenarioError)
-        check_range("obstacle width_m", self.width_m, 0.0, 5.0, lo_open=True, unit="m",
+        check_range("obstacle width_m", self.width_m, 0.0, 50.0, lo_open=True, unit="m",
                     err=ScenarioError)
         if self.lane not in LANES:
             raise ScenarioError(f"obstacle lane must be one of {', '.join(LANES)}, "
@@ -141,15 +143,47 @@ def load_commonroad(path: str | FilePath, **options) -> Case:
 
 def read_commonroad(path: str | FilePath):
     """(scenario, planning problem set) of a CommonRoad file; ScenarioError if unreadable."""
+    from xml.etree.ElementTree import ParseError, XMLPullParser
+
     from commonroad.common.file_reader import CommonRoadFileReader
+    from commonroad.common.util import FileFormat
 
     p = FilePath(path)
+    if p.is_dir():
+        raise ScenarioError(f"{p}: a directory, not a CommonRoad file")
     if not p.is_file():
-        raise ScenarioError(f"{p}: no such CommonRoad file")
+        raise ScenarioError(f"{p}: no such CommonRoad file" if not p.exists()
+                            else f"{p}: not a regular file (a device, FIFO or socket)")
+    fmt = FileFormat.PROTOBUF if p.suffix.lower() == ".pb" else FileFormat.XML
+    if fmt is FileFormat.XML:  # sniff: the root element, before commonroad-io parses it all
+        root, why = None, None
+        try:
+            with p.open("rb") as fh:
+                parser = XMLPullParser(events=("start",))
+                while root is None:
+                    chunk = fh.read(65536)
+                    if not chunk:
+                        if fh.tell() == 0:
+                            why = "empty file"
+                        else:
+                            parser.close()  # raises: no element, or an unclosed one
+                            why = "no root element"
+                        break
+                    parser.feed(chunk)
+                    root = next((el.tag for _, el in parser.read_events()), None)
+        except ParseError as e:
+            why = f"not XML: {e}"
+        except OSError as e:
+            raise ScenarioError(f"{p}: cannot read the CommonRoad file ({type(e).__name__}: "
+                                f"{e.strerror or e})") from None
+        if root is not None and root.rpartition("}")[2] != "commonRoad":
+            why = f"root element <{root.rpartition('}')[2]}>, expected <commonRoad>"
+        if why is not None:
+            raise ScenarioError(f"{p}: not a CommonRoad XML file ({why})")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # old formats warn that they are deprecated
-            return CommonRoadFileReader(str(p)).open()
+            return CommonRoadFileReader(str(p), file_format=fmt).open()
     except Exception as e:  # noqa: BLE001 - any parser failure is a bad input file
         raise ScenarioError(f"{p}: not a readable CommonRoad file ({type(e).__name__}: "
                             f"{e})") from None
@@ -210,14 +244,12 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
                      "heading_rad": 0.0})
     if duration_s is not None:
         duration = duration_s
+        stretch = (s_rear0, s_front0 + v0 * duration)
     else:
-        # the default run ends, if it can, before the ego front leaves the mapped road: off
-        # the map the lanelet network (and the drivability checker) has no road
-        duration, passed = _default_duration(tracks, v0, veh)
-        t_map = (beyond_map - s_front0) / v0
-        if passed <= t_map:
-            duration = min(duration, t_map)
-    stretch = (s_rear0, s_front0 + v0 * duration)
+        # the default run also ends where the ego front bumper reaches the end of the mapped
+        # road, or where the recording ends (``Case.map_end``, ``Case.recording_end``)
+        duration, _ = _default_duration(tracks, v0, veh)
+        stretch = (s_rear0, min(s_front0 + v0 * duration, max(beyond_map, s_front0 + 1.0)))
     _check_intersections(net, chain, road, stretch)
     limits, dk = _limits_and_curvature(net, chain, road, stretch, v0, mu)
     if not limits.right + 0.5 * veh.width <= y_off <= limits.left - 0.5 * veh.width:
@@ -246,7 +278,9 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
     return Case(scenario=settings, road=road, s_front0=s_front0, limits=limits,
                 tracks=tuple(tracks), lateral_offset=y_off, heading_offset=dpsi,
                 frame=(0.0, 0.0, 0.0), constant_curvature=False,
-                commonroad=CommonRoadCase(scenario, pp, source), summary_extra=extra)
+                commonroad=CommonRoadCase(scenario, pp, source), summary_extra=extra,
+                map_end=beyond_map, recording_end=recording_end(tracks),
+                end_at_map=duration_s is None)
 
 
 # --- planning problem and states ---------------------------------------------------------
@@ -511,18 +545,6 @@ def _shape_points(shape) -> np.ndarray:
     return _densify(v, 0.25)
 
 
-def _local_size(shape) -> tuple[float, float]:
-    """(length, width) of an obstacle shape in its own frame."""
-    from commonroad.geometry.shape import Circle, Rectangle
-
-    if isinstance(shape, Rectangle):
-        return float(shape.length), float(shape.width)
-    if isinstance(shape, Circle):
-        return 2.0 * float(shape.radius), 2.0 * float(shape.radius)
-    p = _shape_points(shape)
-    return float(np.ptp(p[:, 0])), float(np.ptp(p[:, 1]))
-
-
 def _frenet_box(road: Path, shape):
     """(s_min, s_max, y_min, y_max) of a world-frame shape on the road."""
     p = _shape_points(shape)
@@ -570,7 +592,10 @@ def _piecewise(t: np.ndarray, P: np.ndarray, tol: float = REPLAN_SPEED_TOL):
 
 def _file_tracks(scenario, road: Path, s_front0: float, s_rear0: float, y_off: float, veh,
                  k0: int):
-    """Tracks of the file's obstacles, the ignored ones, and a description of each track."""
+    """Tracks of every obstacle of the file (ahead, alongside and behind), the ones left out
+    (no state in the run's time), and a description of each track."""
+    from commonroad.geometry.shape import Rectangle
+
     dt = float(scenario.dt)
     tracks, ignored, info = [], [], []
     for o in list(scenario.static_obstacles) + list(scenario.dynamic_obstacles):
@@ -581,63 +606,89 @@ def _file_tracks(scenario, road: Path, s_front0: float, s_rear0: float, y_off: f
                                                  "initial time step"})
             continue
         t = (ks - k0) * dt
-        S, E = road.to_frenet(P[:, 0], P[:, 1])
+        shape = o.obstacle_shape
+        rect = isinstance(shape, Rectangle)
+        dynamic = hasattr(o, "prediction")  # a DynamicObstacle (recorded or predicted)
+        # the footprint centre and yaw at each state (a rectangle's own offset and orientation,
+        # as the drivability checker places it)
+        if rect:
+            c, so = np.asarray(shape.center, dtype=float), float(shape.orientation)
+            ca, sa = np.cos(hs), np.sin(hs)
+            C = np.column_stack((P[:, 0] + ca * c[0] - sa * c[1], P[:, 1] + sa * c[0] + ca * c[1]))
+            yaw_w = np.unwrap(hs + so)
+        else:
+            C, yaw_w = P, np.unwrap(hs)
+        S, E = road.to_frenet(C[:, 0], C[:, 1])
         F = np.column_stack((S, E))
-        V = np.diff(F, axis=0) / np.diff(t)[:, None]  # predicted road-frame velocities
+        V = np.diff(F, axis=0) / np.diff(t)[:, None] if len(t) > 1 else np.zeros((0, 2))
         moving = len(ks) > 1 and float(np.max(np.hypot(V[:, 0], V[:, 1]))) > MOVING_SPEED
-        _, _, p_road = road.pose(S[0])
-        heading = _wrap(float(hs[0]) - float(p_road))
-        # its road-aligned box at its first state (the footprint of a slow or static obstacle)
-        shape = o.obstacle_shape.rotate_translate_local(P[0], float(hs[0]))
-        s_min, s_max, y_min, y_max = _frenet_box(road, shape)
-        L, W = s_max - s_min, y_max - y_min
-        s_c0, y_c0 = 0.5 * (s_min + s_max), 0.5 * (y_min + y_max)
+        _, _, p_road = road.pose(S)
+        yaw_rel = np.unwrap(np.asarray(yaw_w - p_road, dtype=float))
+        heading = _wrap(float(yaw_rel[0]))
+        if rect:  # the exact rectangle
+            L, W = float(shape.length), float(shape.width)
+        else:  # any other shape: its road-aligned box at its first state (conservative)
+            world = shape.rotate_translate_local(P[0], float(hs[0]))
+            s_min, s_max, y_min, y_max = _frenet_box(road, world)
+            L, W = s_max - s_min, y_max - y_min
+            F[:, 0] += 0.5 * (s_min + s_max) - F[0, 0]
+            F[:, 1] += 0.5 * (y_min + y_max) - F[0, 1]
+            yaw_rel = np.zeros_like(yaw_rel)
+            heading = 0.0
         vx0 = vy0 = 0.0
         changes = ()
+        s_c0, y_c0 = float(F[0, 0]), float(F[0, 1])
         if moving:
             segs = _piecewise(t, F)
             vx0, vy0 = (float(c) for c in segs[0][1])
-            s_c0 -= vx0 * t[0]  # back to t = 0 if it appears later
+            s_c0 -= vx0 * t[0]  # the model back to t = 0 if it appears later
             y_c0 -= vy0 * t[0]
             changes = tuple(MotionChange(ts, float(vv[0]), float(vv[1])) for ts, vv in segs[1:])
-            if float(np.max(V[:, 0])) > YAW_MIN_SPEED:  # the track yaws its own footprint
-                L, W = _local_size(o.obstacle_shape)
-            half_l, half_w = (0.5 * d for d in ObstacleTrack(0, L, W, 0.0, 0.0).bounding_box(
-                vx0, vy0))
-            half_l = max(half_l, 0.5 * L)
-            s_min, s_max, y_min, y_max = s_c0 - half_l, s_c0 + half_l, y_c0 - half_w, y_c0 + half_w
-        if s_max < s_rear0:
-            ignored.append({"id": oid, "reason": "behind the ego car at t = 0"})
-            continue
-        if s_min < s_front0:
-            if y_min < y_off + 0.5 * veh.width and y_max > y_off - 0.5 * veh.width:
-                raise UnsupportedScenario(f"obstacle {oid} overlaps the ego car at t = 0")
-            ignored.append({"id": oid, "reason": "alongside the ego car at t = 0 (a track's "
-                                                 "rear must be ahead of the ego front bumper)"})
-            continue
-        tr = ObstacleTrack(id=len(tracks), length=L, width=W, s0=s_c0 - 0.5 * L - s_front0,
-                           y0=y_c0, v_x=vx0, v_y=vy0, detected_at=float(t[0]), changes=changes)
+        samples = TrackSamples(t=t, s=F[:, 0] - s_front0, y=F[:, 1], yaw=yaw_rel)
+        # the checker's rule: a dynamic obstacle exists from its first to its last state
+        t_vanish = float(t[-1]) if dynamic else math.inf
+        t_appear = float(t[0]) if dynamic else 0.0
+        half_l, half_w = (0.5 * float(d) for d in road_box(L, W, yaw_rel[0]))
+        if (t_appear <= 0.0 and F[0, 0] - half_l < s_front0 and F[0, 0] + half_l > s_rear0
+                and F[0, 1] - half_w < y_off + 0.5 * veh.width
+                and F[0, 1] + half_w > y_off - 0.5 * veh.width):
+            raise UnsupportedScenario(f"obstacle {oid} overlaps the ego car at t = 0")
+        tr = ObstacleTrack(id=oid, length=L, width=W, s0=s_c0 - 0.5 * L - s_front0,
+                           y0=y_c0, v_x=vx0, v_y=vy0, detected_at=t_appear, changes=changes,
+                           heading=None if moving else heading, t_appear=t_appear,
+                           t_vanish=t_vanish, samples=samples)
         tracks.append(tr)
+        where = ("behind" if F[0, 0] + half_l < s_rear0 else
+                 "alongside" if F[0, 0] - half_l < s_front0 else "ahead")
         info.append({"track": tr.id, "commonroad_id": oid,
                      "kind": "dynamic" if moving else "static", "length_m": L, "width_m": W,
-                     "gap_m": tr.s0, "y_m": tr.y0, "heading_rad": heading})
+                     "gap_m": tr.s0, "y_m": tr.y0, "heading_rad": heading, "at_start": where,
+                     "t_appear_s": t_appear,
+                     "t_vanish_s": t_vanish if math.isfinite(t_vanish) else None})
     return tracks, ignored, info
 
 
+def recording_end(tracks) -> float:
+    """When the file's recorded time ends [s]: the last state of its dynamic obstacles (inf
+    when it records none)."""
+    ends = [tr.t_vanish for tr in tracks if math.isfinite(tr.t_vanish)]
+    return max(ends) if ends else math.inf
+
+
 def _default_duration(tracks, v0: float, veh) -> tuple[float, float]:
-    """(until the ego car (at v0) has passed the last obstacle plus PASS_MARGIN_S, the time
-    it has passed it)."""
+    """(until the ego car (at v0) has passed the last obstacle, or it has left the map, plus
+    PASS_MARGIN_S, that time)."""
     if not tracks:
         return NO_OBSTACLE_DURATION_S, 0.0
     t = np.arange(0.0, MAX_DURATION_S + 1e-9, 0.05)
     rear = v0 * t - veh.length  # ego rear, from the ego front bumper at t = 0
     last = 0.0
-    for tr in tracks:
-        s_c, _, vx, vy = tr.states(t)
-        a = tr.relative_yaw(vx, vy)
-        front = s_c + 0.5 * (tr.length * np.abs(np.cos(a)) + tr.width * np.abs(np.sin(a)))
-        passed = np.nonzero(rear > front)[0]
-        last = max(last, float(t[passed[0]]) if passed.size else MAX_DURATION_S)
+    for tr in tracks:  # the last time it is on the map and not yet behind the ego rear
+        s_c, _, yaw = tr.footprint(t)
+        front = s_c + 0.5 * road_box(tr.length, tr.width, yaw)[0]
+        ahead = np.nonzero((rear <= front) & tr.exists(t))[0]
+        if ahead.size:
+            last = max(last, MAX_DURATION_S if ahead[-1] == len(t) - 1 else float(t[ahead[-1]]))
     return min(last + PASS_MARGIN_S, MAX_DURATION_S), last
 
 
@@ -676,7 +727,7 @@ def _inject(scenario, net, chain, road: Path, s_front0: float, ob: InjectedObsta
         InitialState(time_step=k0, position=np.array([float(x_w), float(y_w)]),
                      orientation=float(p_w), velocity=0.0, acceleration=0.0, yaw_rate=0.0,
                      slip_angle=0.0)))
-    tr = ObstacleTrack(id=index, length=ob.length_m, width=ob.width_m, s0=ob.at_m, y0=y)
+    tr = ObstacleTrack(id=int(oid), length=ob.length_m, width=ob.width_m, s0=ob.at_m, y0=y)
     return tr, int(oid)
 
 

@@ -33,6 +33,7 @@ import numpy as np
 from swerve.control.cpc import CurvaturePreviewController
 from swerve.control.design import design_cpc
 from swerve.control.design.steering import curvature_rate_limit
+from swerve.obstacles import MotionChange, ObstacleTrack, road_box
 from swerve.planning import (
     Avoid,
     Brake,
@@ -42,17 +43,19 @@ from swerve.planning import (
     PlannerConfig,
     Replanner,
     RoadLimits,
+    plan,
 )
 from swerve.planning.peers.base import CommonRoadCase
 from swerve.road import Path
 from swerve.scenarios.schema import Scenario
 from swerve.sim import simulate
-from swerve.sim.clearance import densify, footprint_clearance, rectangles
-from swerve.sim.obstacles import MotionChange, ObstacleTrack
+from swerve.sim.clearance import collisions, densify, footprint_clearance, rectangles
 from swerve.sim.result import SimResult
 from swerve.vehicle import ActuatorParams, make_plant
 from swerve.vehicle.actuator import BrakeParams
 
+SUMMARY_SCHEMA_VERSION = 2
+"""Version of ``summary.json``'s layout (2: ``collisions``, ``ended_by``, ``oracles.agree``)."""
 ROAD_BACK = 30.0
 """A TOML scenario's road path starts this far [m] behind the ego front bumper at t = 0."""
 BACK = 2.0
@@ -86,6 +89,10 @@ class Case:
     constant_curvature: bool = True
     commonroad: CommonRoadCase | None = None
     summary_extra: dict = field(default_factory=dict)  # extra summary entries (CommonRoad)
+    map_end: float = math.inf  # road station where the mapped road ends [m]
+    recording_end: float = math.inf  # time [s] the file's recorded traffic ends
+    end_at_map: bool = False  # the run ends when the front bumper reaches map_end
+    stop_when_passed: int | None = None  # a sweep point ends once past this track (+ SETTLE)
 
     @property
     def name(self) -> str:
@@ -144,22 +151,19 @@ class RunResult:
         return c * dx + s * dy, -s * dx + c * dy, np.asarray(yaw) - p0
 
 
-TRACK_RANGE = 50.0
-"""Obstacles whose front is more than this far [m] behind the ego front are no longer tracked."""
-
-
 def tracker_report(tracks, t: float, ego: EgoState) -> list[Obstacle]:
-    """The tracker's report at t: detected obstacles, gap from the current ego front bumper."""
+    """The tracker's report at t: every detected road user on the map that can still meet the
+    ego car (ahead, alongside, or behind and faster), gap from the current ego front bumper."""
     obs = []
     for tr in tracks:
         if t < tr.detected_at:
             continue
-        s_c, y, vx, vy = tr.state(t)
-        L, W = tr.bounding_box(vx, vy)
-        if s_c + 0.5 * L < ego.s - TRACK_RANGE:
-            continue  # long passed: no longer tracked
-        obs.append(Obstacle(s=s_c - 0.5 * L - ego.s, y=y, length=L, width=W, v_x=vx, v_y=vy,
-                            id=tr.id))
+        o = tr.report(t, ego.s)
+        if o is None:
+            continue  # not on the map now
+        if o.s + o.bbox[0] < -ego.length and o.v_x <= ego.v:
+            continue  # behind the ego car and not closing: it cannot meet the manoeuvre
+        obs.append(o)
     return obs
 
 
@@ -213,6 +217,9 @@ class _Supervisor:
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
         self.first: PlanEvent | None = None
+        self.trigger = case.scenario.planner.trigger or (
+            "detection" if case.commonroad is None else "last-point")
+        self.dt_control = 0.01  # the closed loop's control step [s] (swerve.sim.simulate)
         self._warm_up()
         self.replanner = Replanner(self.limits, config)
 
@@ -226,6 +233,28 @@ class _Supervisor:
         # and a Brake (an obstacle too close to steer around), whose kernels compile apart
         Replanner(self.limits, self.config).update(
             0.0, ego, [Obstacle(s=0.5, y=y0, length=4.0, width=1.8)])
+
+    def _watch(self, ego: EgoState, obs: list[Obstacle]) -> str | None:
+        """The last-point trigger: why to act now, or None to keep watching. Acts when the last
+        point to brake (to the obstacle's speed if it moves the same way) or to steer would be
+        passed before a plan issued now takes effect (one control step); at once when it is
+        already passed (a cut-in seen late) or the obstacle cannot be braked to (oncoming)."""
+        if not obs:
+            return None
+        v = plan(ego, self.limits, obs, self.config)
+        if isinstance(v, NoThreat) or v.critical is None:
+            return None
+        o = obs[v.critical]
+        gap = o.s - max(ego.v - o.v_x, 0.0) * self.dt_control
+        lb = v.last_point_to_brake_m
+        if lb is None:
+            return "last point: an obstacle it cannot brake to"
+        ls = v.last_point_to_steer_m
+        if gap <= lb:
+            return f"last point to brake ({lb:.1f} m)"
+        if ls is not None and gap <= ls:
+            return f"last point to steer ({ls:.1f} m)"
+        return None
 
     def _ego_state(self, t: float, out) -> EgoState:
         """Ego at its front-bumper station, with the lateral state of the current reference."""
@@ -258,15 +287,20 @@ class _Supervisor:
             return 0.0
         ego = self._ego_state(t, out)
         obs = self._obstacles(t, ego)
-        n0 = self.replanner.n_plans
         before = self.replanner.active
+        watch = None
+        if before is None and self.trigger == "last-point":
+            watch = self._watch(ego, obs)
+            if watch is None:
+                return 0.0  # nothing to act on yet
+        n0 = self.replanner.n_plans
         t0 = time.perf_counter()
         verdict = self.replanner.update(t, ego, obs)
         lat = (time.perf_counter() - t0) * 1e6
         if self.replanner.n_plans == n0:
             return 0.0  # nothing changed: no plan was made
         self.latencies.append(lat)
-        trigger = "first detection" if before is None else "obstacle change: re-plan"
+        trigger = (watch or "first detection") if before is None else "obstacle change: re-plan"
         if verdict is before:
             trigger += " (active plan kept)"
         ev = PlanEvent(t=t, verdict=verdict, latency_us=lat, trigger=trigger, ego=ego,
@@ -337,14 +371,16 @@ def _initial_reference(case: Case, vehicle) -> Path:
 
 def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
              supervisor_factory: SupervisorFactory | None = None,
-             progress=None, oracles: bool = True, design=None) -> RunResult:
+             progress=None, oracles: bool = True, design=None,
+             on_judged: Callable[[RunResult], object] | None = None) -> RunResult:
     """Design, simulate and judge one case; ``static_only`` swaps in the Fig. 20 plan.
 
     ``supervisor_factory`` replaces swerve's planning layer (None: :class:`_Supervisor`).
     With ``oracles`` the summary's ``oracles`` entry also holds the CommonRoad drivability
     checker's verdicts (:func:`run_oracles`). ``design``: a CPC design made for this case's
     vehicle, actuator, speed and friction (a sweep reuses one across obstacle gaps); None
-    designs it here.
+    designs it here. ``on_judged(run)`` is called once the run is judged, before the oracles
+    (``swerve run`` writes its files there, so that nothing is lost if an oracle fails).
     """
     sc = case.scenario
     vehicle = sc.vehicle.params()
@@ -387,19 +423,80 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     _, _, p_road = case.road.pose_at(case.s_front0 - vehicle.cog_to_front)
     heading0 = case.heading_offset + (p_road - float(lane.psi[0]))
     res = simulate(pl, ctrl, lane, duration=duration, v0=v0, heading_offset=heading0,
-                   hook=hook, hook_path=True)
+                   hook=hook, hook_path=True, stop_at_standstill=False,
+                   until=_RunEnd(case, vehicle, sup))
     run = _judge(case, res, design, vehicle, sup, pl.name)
+    if on_judged is not None:  # e.g. write the run's files before any oracle can fail
+        on_judged(run)
     run.summary["oracles"] = run_oracles(run, commonroad=oracles)
     return run
 
 
+STANDSTILL_MPS = 0.05
+"""Below this speed [m/s] under braking the ego car is at a standstill."""
+PASS_SETTLE_S = 2.0
+"""A sweep point (``Case.stop_when_passed``) ends this long [s] after the ego car got past."""
+
+
+class _RunEnd:
+    """What ends a run before its duration: the front bumper at the end of the mapped road,
+    the end of the recording, a standstill with nothing closing on the ego car in its lane,
+    or (a sweep point) the ego car past its obstacle; the reason, or None to go on."""
+
+    def __init__(self, case: Case, vehicle, sup) -> None:
+        self.case, self.vehicle, self.sup = case, vehicle, sup
+        self.t_passed = None
+        self._s = None
+
+    def __call__(self, t: float, out, m) -> str | None:
+        case, veh = self.case, self.vehicle
+        if case.end_at_map or case.stop_when_passed is not None:
+            self._s = case.road.project(out[0], out[1], self._s).s
+            s_front = self._s + veh.cog_to_front  # road station of the front bumper
+            if case.end_at_map and s_front >= case.map_end:
+                return "map_end"
+        if case.end_at_map and t >= case.recording_end - 1e-9:
+            return "recording_end"
+        if case.stop_when_passed is not None:
+            tr = next(tr for tr in case.tracks if tr.id == case.stop_when_passed)
+            s_c, _, yaw = tr.footprint(np.array([t]))
+            front = float(s_c[0]) + 0.5 * float(road_box(tr.length, tr.width, yaw[0])[0])
+            if self.t_passed is None and s_front - veh.length - case.s_front0 > front:
+                self.t_passed = t
+            if self.t_passed is not None and t >= self.t_passed + PASS_SETTLE_S:
+                return "passed"
+        if getattr(self.sup, "braking", False) and float(out[3]) <= STANDSTILL_MPS:
+            if not self._closing(t, out):
+                return "standstill"
+        return None
+
+    def _closing(self, t: float, out) -> bool:
+        """Whether a road user on the map is in the ego car's lane band and closing on it."""
+        veh, case = self.vehicle, self.case
+        pr = case.road.project(out[0], out[1])
+        s_ego, y_ego = pr.s - case.s_front0 + veh.cog_to_centre, pr.e
+        for tr in case.tracks:
+            if not bool(tr.exists(t)):
+                continue
+            s_c, y, vx, vy = tr.state(t)
+            if abs(y - y_ego) > 0.5 * (tr.width + veh.width) + 0.5:
+                continue  # another lane
+            if (s_c - s_ego) * vx < 0.0 and abs(vx) > STANDSTILL_MPS:
+                return True
+        return False
+
+
 def run_oracles(run: RunResult, commonroad: bool = True) -> dict:
     """Both independent verdicts on what was executed: swerve's own footprint check and,
-    with ``commonroad``, the CommonRoad drivability checker's (None where not available)."""
+    with ``commonroad``, the CommonRoad drivability checker's (None where not available).
+
+    ``agree`` is True only when both ran and agree on collision and on road compliance; when
+    they do not, ``disagreement`` says who said what, when. A checker that fails (on some
+    obstacle shape, say) gives ``commonroad_error`` naming it; the run keeps its outcome."""
     s = run.summary
     out = {"swerve_collision_free": s["outcome"] != "collision",
            "swerve_on_road": not s["road_departure_m"] > 0.0,
-           "commonroad_collision_free": None, "commonroad_on_road": None}
+           "commonroad_collision_free": None, "commonroad_on_road": None, "agree": False}
     if not commonroad:
         out["commonroad_error"] = "not run"
         return out
@@ -408,13 +505,41 @@ def run_oracles(run: RunResult, commonroad: bool = True) -> dict:
     except ImportError as e:  # the commonroad extra is optional for swerve run
         out["commonroad_error"] = f"commonroad extra not installed ({e})"
         return out
-    o = commonroad_oracles(run)
+    try:  # beyond the mapped road there is no road to judge: that part is reported as such
+        o = commonroad_oracles(run, road_until_s=s.get("beyond_map_from_s"))
+    except Exception as e:  # noqa: BLE001 - the checker's failure is reported, not fatal
+        out["commonroad_error"] = f"the drivability checker failed: {type(e).__name__}: {e}"
+        return out
+    s["goal_reached"] = o.get("goal_reached")
     out["commonroad_collision_free"] = bool(o["commonroad_collision_free"])
     out["commonroad_on_road"] = bool(o["commonroad_on_road"])
     out["commonroad"] = o["commonroad"]
+    errors = o["commonroad"]["collision"].get("errors") or []
+    if errors:
+        out["commonroad_error"] = "; ".join(f"obstacle {e['obstacle_id']}: {e['error']}"
+                                            for e in errors)
     out["agree"] = (out["commonroad_collision_free"] == out["swerve_collision_free"]
                     and out["commonroad_on_road"] == out["swerve_on_road"])
+    if not out["agree"]:
+        out["disagreement"] = _disagreement(s, o["commonroad"])
     return out
+
+
+def _disagreement(s: dict, cr: dict) -> dict:
+    """Who said what, when: swerve's judge against the drivability checker."""
+    col, road = cr["collision"], cr["road"]
+    first = (s.get("collisions") or [None])[0]
+    return {
+        "swerve": {"collision_free": s["outcome"] != "collision",
+                   "obstacle_id": None if first is None else first["obstacle_id"],
+                   "t_s": None if first is None else first["t_s"],
+                   "road_departure_m": s["road_departure_m"]},
+        "commonroad": {"collision_free": col["collision_free"],
+                       "obstacle_id": col.get("swerve_obstacle_id", col["obstacle_id"]),
+                       "commonroad_obstacle_id": col["obstacle_id"],
+                       "t_s": col["first_contact_s"], "on_road": road["on_road"],
+                       "first_departure_s": road["first_departure_s"]},
+    }
 
 
 def run_scenario(sc: Scenario, plant: str | None = None, *, static_only: bool = False,
@@ -432,25 +557,27 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
     cx = res.x + off * np.cos(res.psi)
     cy = res.y + off * np.sin(res.psi)
     yaw = res.psi
+    # every road user of the scenario, tracked or not, while it is on the map (the truth:
+    # recorded motion where there is one); NaN in the log where it is not there
     obs_log = {}
     for tr in tracks:
-        s_c, y, vx, vy = tr.states(t)
-        xw, yw = road.from_frenet(s_c + s_f0, y)
-        _, _, pw = road.pose(s_c + s_f0)
-        obs_log[tr.id] = (xw, yw, pw + tr.relative_yaw(vx, vy))
+        xw, yw, pw = _world_footprint(road, tr, t, s_f0)
+        gone = ~tr.exists(t)
+        obs_log[tr.id] = tuple(np.where(gone, np.nan, a) for a in (xw, yw, pw))
     # executed footprint check on a 4x finer time grid (2.5 ms at 100 Hz logging)
     tf, fx, fy, fyaw = densify(t, 4, cx, cy, np.unwrap(yaw))
     ego_poly = rectangles(fx, fy, fyaw, vehicle.length, vehicle.width)
-    obs_poly = {}
+    obs_poly, present, obs_geo = {}, {}, {}
     for tr in tracks:
-        s_c, y, vx, vy = tr.states(tf)
-        xw, yw = road.from_frenet(s_c + s_f0, y)
-        _, _, pw = road.pose(s_c + s_f0)
-        obs_poly[tr.id] = rectangles(xw, yw, pw + tr.relative_yaw(vx, vy), tr.length, tr.width)
-    clr = footprint_clearance(ego_poly, obs_poly, tf)
+        xw, yw, pw = _world_footprint(road, tr, tf, s_f0)
+        obs_poly[tr.id] = rectangles(xw, yw, pw, tr.length, tr.width)
+        present[tr.id] = tr.exists(tf)
+        obs_geo[tr.id] = (obs_poly[tr.id], xw, yw, present[tr.id])
+    clr = footprint_clearance(ego_poly, obs_poly, tf, present)
+    hits = collisions(tf, (fx, fy, fyaw), ego_poly, obs_geo, vehicle.length, vehicle.width)
     departure = _road_departure(road, cx, cy, yaw, vehicle, limits)
     not_passed = _not_passed(road, tracks, s_f0, t, cx, cy, res.v, vehicle)
-    collided = clr.collision
+    collided = bool(hits)
     braked = sup.braking
     steered = getattr(sup, "steered", None)  # a peer supervisor says so itself
     if steered is None:
@@ -465,11 +592,19 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         outcome = "avoided"
     else:
         outcome = "no_threat"
+    ended_by = ("plant_error" if not res.success else
+                {"completed": "duration"}.get(res.message, res.message))
+    beyond = None  # when the ego front bumper passed the end of the mapped road
+    if math.isfinite(case.map_end):
+        s_c, _ = road.to_frenet(cx, cy)
+        past = np.flatnonzero(np.asarray(s_c) + 0.5 * vehicle.length >= case.map_end)
+        beyond = float(t[past[0]]) if past.size else None
     last = sup.events[-1].verdict if sup.events else None
     first = sup.first.verdict if sup.first else None
     metrics = res.metrics()
     lat = sup.latencies
     summary = {
+        "schema_version": SUMMARY_SCHEMA_VERSION,
         "scenario": sc.scenario.name,
         "outcome": outcome,
         "verdict": _kind(last),
@@ -490,16 +625,21 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                             "max": max(lat) if lat else None},
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
         "plant": plant_name,
+        "y_safe_m": sup.config.y_safe,
         "T_min_s": sup.config.T_min,
         "rho_rate_max_1pms": _num(sup.config.rho_rate_max),
         "T_r_s": design.T_r,
         "duration_s": float(t[-1]),
-        "first_contact_s": clr.t_first_contact_s,
+        "first_contact_s": hits[0].t_s if hits else None,
         "peak_steer_rate_radps": metrics.peak_steer_rate_radps,
         "steer_limited_s": _steer_limited_s(res, vehicle),
         "impact_speed_mps": (_num(last.impact_speed_mps) if isinstance(last, Brake) else None),
         "plant_error": None if res.success else res.message,
         "obstacles_not_passed": not_passed,
+        "collisions": [c.to_dict() for c in hits],
+        "ended_by": ended_by,
+        "beyond_map_from_s": beyond,
+        "goal_reached": None,
     }
     summary.update(case.summary_extra)
     if case.frame is None:  # the ego front bumper at t = 0, x along its heading
@@ -512,6 +652,14 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                      ego_centre=(cx, cy, yaw), obstacle_log=obs_log, tracks=tracks,
                      events=sup.events, latencies_us=lat, frame=frame, limits=limits,
                      commonroad=case.commonroad, s_front0=s_f0)
+
+
+def _world_footprint(road, tr: ObstacleTrack, t, s_f0: float):
+    """World-frame centre and yaw of a road user's true footprint at times t."""
+    s_c, y, yaw_rel = tr.footprint(t)
+    xw, yw = road.from_frenet(s_c + s_f0, y)
+    _, _, pw = road.pose(s_c + s_f0)
+    return np.asarray(xw, dtype=float), np.asarray(yw, dtype=float), pw + yaw_rel
 
 
 def _steer_limited_s(res: SimResult, vehicle) -> float:
@@ -528,15 +676,21 @@ def _steer_limited_s(res: SimResult, vehicle) -> float:
 
 
 def _not_passed(road, tracks, s_f0: float, t, cx, cy, v, vehicle) -> list[int]:
-    """Ids of the obstacles the ego car was still closing on, its rear not yet past their
-    front, when the run ended: an outcome judged before the car got there."""
-    s_ego, _ = road.to_frenet(np.array([cx[-1]]), np.array([cy[-1]]))
+    """Ids of the obstacles in its lane the ego car was still closing on, its rear not yet past
+    their front, when the run ended: an outcome judged before the car got there."""
+    s_ego, e_ego = road.to_frenet(np.array([cx[-1]]), np.array([cy[-1]]))
     rear = float(s_ego[0]) - 0.5 * vehicle.length
     out = []
-    for tr in tracks:
-        s_c, _, vx, vy = tr.states(np.array([t[-1]]))
-        half = 0.5 * tr.bounding_box(float(vx[0]), float(vy[0]))[0]
-        if float(s_c[0]) + s_f0 + half > rear and float(v[-1]) > float(vx[0]) + 0.5:
+    for tr in tracks:  # on the map, in the ego car's lane band, ahead of its rear, closing
+        t_end = np.array([t[-1]])
+        if not bool(tr.exists(t_end[0])):
+            continue
+        s_c, y, yaw = tr.footprint(t_end)
+        _, _, vx, _ = tr.states(t_end)
+        half_l, half_w = road_box(tr.length, tr.width, yaw)
+        if abs(float(y[0]) - float(e_ego[0])) >= float(half_w[0]) + 0.5 * vehicle.width:
+            continue
+        if float(s_c[0]) + s_f0 + float(half_l[0]) > rear and float(v[-1]) > float(vx[0]) + 0.5:
             out.append(int(tr.id))
     return out
 

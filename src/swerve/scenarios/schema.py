@@ -36,6 +36,18 @@ class ScenarioMeta(_Strict):
     duration_s: float = Field(6.0, gt=0.0, le=600.0)
     description: str = ""
 
+    @field_validator("name")
+    @classmethod
+    def _plain_name(cls, v: str) -> str:
+        from pydantic_core import PydanticCustomError
+
+        from swerve.scenarios.names import plain_name_problem
+
+        problem = plain_name_problem(v)
+        if problem is not None:  # the message has no "Value error, " prefix
+            raise PydanticCustomError("plain_name", problem)
+        return v
+
 
 class VehicleTable(_Strict):
     """``[vehicle]``: a preset, optionally with explicit VehicleParams fields overriding it."""
@@ -101,6 +113,10 @@ class PlannerTable(_Strict):
     safety_margin_m: float = Field(0.3, ge=0.0, le=5.0)
     policy: Literal["steer-first", "brake-first"] = "steer-first"
     min_period_s: float | None = Field(None, gt=0.0, le=20.0)
+    # when to act: "detection" (the paper: plan when a threat is first seen) or "last-point"
+    # (watch, act when the last point to brake or to steer is about to pass); None: detection
+    # for a TOML scenario, last-point for a CommonRoad file
+    trigger: Literal["detection", "last-point"] | None = None
 
 
 class PlantTable(_Strict):
@@ -120,9 +136,9 @@ class ObstacleChange(_Strict):
 class ObstacleTable(_Strict):
     """``[[obstacle]]``: size, position and motion at t = 0."""
 
-    length_m: float = Field(4.5, gt=0.0, le=30.0)
-    width_m: float = Field(1.8, gt=0.0, le=5.0)
-    x_m: float = Field(25.0, ge=0.0)
+    length_m: float = Field(4.5, gt=0.0, le=50.0)  # a truck and trailer, a wall
+    width_m: float = Field(1.8, gt=0.0, le=50.0)  # a barrier across the whole road
+    x_m: float = Field(25.0, ge=-200.0)  # < 0: alongside or behind the ego front bumper
     y_m: float = 0.0
     speed_kmh: float = Field(0.0, ge=0.0, le=250.0)
     lateral_speed_mps: float = Field(0.0, ge=-20.0, le=20.0)
@@ -173,6 +189,12 @@ class Scenario(_Strict):
             raise ScenarioError(f"{source}: {e}") from None
         half = veh.width / 2.0
         y0 = sc.ego.lateral_offset_m
+        for i, o in enumerate(sc.obstacle):  # alongside is fine, on top of the ego car is not
+            if (o.x_m < 0.0 < o.x_m + o.length_m + veh.length
+                    and abs(o.y_m - y0) < 0.5 * (o.width_m + veh.width)):
+                raise ScenarioError(
+                    f"{source}: obstacle[{i}] overlaps the ego car at t = 0 (x_m {o.x_m:g} m, "
+                    f"y_m {o.y_m:g} m; the ego car spans x_m -{veh.length:g} to 0 m)")
         if not (sc.road.right_limit_m + half <= y0 <= sc.road.left_limit_m - half):
             raise ScenarioError(
                 f"{source}: road limits ({sc.road.right_limit_m:g}, {sc.road.left_limit_m:g}) m "
@@ -185,10 +207,31 @@ class Scenario(_Strict):
     def from_toml(cls, path: str | Path) -> Scenario:
         """Read and validate a scenario file."""
         path = Path(path)
+        max_bytes = 10_000_000  # a scenario file is a few kB; this is not one
         try:
-            data = tomllib.loads(path.read_text())
+            if path.is_dir():
+                raise ScenarioError(f"{path}: a directory, not a scenario file")
+            if path.exists() and not path.is_file():
+                raise ScenarioError(f"{path}: not a regular file (a device, FIFO or socket)")
+            with path.open("rb") as fh:
+                raw = fh.read(max_bytes + 1)
         except FileNotFoundError:
             raise ScenarioError(f"{path}: no such scenario file") from None
+        except OSError as e:  # PermissionError, IsADirectoryError (a race), I/O errors
+            raise ScenarioError(f"{path}: cannot read the scenario file "
+                                f"({type(e).__name__}: {e.strerror or e})") from None
+        if len(raw) > max_bytes:
+            raise ScenarioError(f"{path}: not a scenario file (larger than "
+                                f"{max_bytes // 1_000_000} MB)")
+        if b"\x00" in raw:
+            raise ScenarioError(f"{path}: not a text file (it contains NUL bytes)")
+        try:
+            text = raw.decode("utf-8-sig")
+        except UnicodeDecodeError as e:
+            raise ScenarioError(f"{path}: not a text file (not UTF-8: byte "
+                                f"0x{raw[e.start]:02x} at offset {e.start})") from None
+        try:
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise ScenarioError(f"{path}: not valid TOML ({e})") from None
         return cls.from_dict(data, source=str(path))

@@ -16,9 +16,10 @@ How a point is made from the scenario:
   road keeps its last cross-section (the importer's rule). A point the planner cannot
   represent (an intersection or a bend on the stretch it drives) is ``refused``, with the
   importer's reason.
-- Either way the run lasts until the ego rear has passed the (first) obstacle's front at the
-  initial speeds, plus ``SETTLE_S`` (at least the TOML's own duration): a run that ended
-  before the obstacle would pass for avoided.
+- Either way the run ends ``PASS_SETTLE_S`` (2 s) after the ego rear has passed the (first)
+  obstacle's front (``ended_by = passed``), at the latest when it would have at the initial
+  speeds plus ``SETTLE_S`` (at least the TOML's own duration): a run that ended before the
+  obstacle would pass for avoided.
 
 One CPC design per (speed, friction), shared by its gaps (the design is ~1 s; a run of a few
 seconds of driving is ~50 ms). Groups run in parallel processes with Dask's local scheduler
@@ -28,6 +29,7 @@ The CommonRoad drivability-checker oracle is not run per point (``swerve run`` d
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import statistics
 import time
@@ -43,7 +45,7 @@ ROW_KEYS = ("speed_kmh", "gap_m", "mu", "outcome", "verdict", "side", "ttc_s",
             "last_point_to_steer_m", "last_point_to_brake_m", "max_tracking_error_m",
             "min_clearance_m", "peak_lateral_accel_g", "road_departure_m", "first_contact_s",
             "impact_speed_mps", "T_min_s", "replans", "peak_steer_rate_radps", "steer_limited_s",
-            "obstacles_not_passed", "message")
+            "obstacles_not_passed", "ended_by", "message")
 """Columns of ``sweep.csv`` and keys of each ``rows`` entry of ``sweep.json``."""
 MAX_POINTS = 100_000
 GRID_LIMITS = {"speeds_kmh": ("--speeds-kmh", 0.0, 250.0, True),
@@ -159,10 +161,11 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float):
 
         ob = InjectedObstacle(gap_m)
         length = get_preset(XML_VEHICLE).length
-        return load_commonroad(source, speed_kmh=speed_kmh, friction=mu, obstacles=(ob,),
+        case = load_commonroad(source, speed_kmh=speed_kmh, friction=mu, obstacles=(ob,),
                                file_obstacles=False, vehicle=XML_VEHICLE,
                                name=Path(source).stem + point,
                                duration_s=_duration(gap_m, ob.length_m, 0.0, v, length))
+        return dataclasses.replace(case, stop_when_passed=case.tracks[-1].id)
     from swerve.scenarios.builtin import load
     from swerve.scenarios.run import case_from_scenario
     from swerve.scenarios.schema import Scenario
@@ -178,7 +181,8 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float):
                                             v, sc.vehicle.params().length,
                                             at_least=d["scenario"]["duration_s"])
     d["scenario"]["name"] = name
-    return case_from_scenario(Scenario.model_validate(d))
+    case = case_from_scenario(Scenario.model_validate(d))
+    return dataclasses.replace(case, stop_when_passed=case.tracks[0].id)
 
 
 def _row(speed_kmh: float, gap_m: float, mu: float, summary: dict | None,

@@ -6,6 +6,7 @@ densified in time by linear interpolation, and measured with shapely's vectorise
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,11 +35,15 @@ def densify(t: np.ndarray, factor: int, *cols: np.ndarray) -> list[np.ndarray]:
 
 
 def footprint_clearance(ego_poly: np.ndarray, obstacle_polys: dict[int, np.ndarray],
-                        t: np.ndarray) -> Clearance:
-    """Min distance between the ego polygons and each obstacle's polygons at the same times."""
+                        t: np.ndarray, present: dict[int, np.ndarray] | None = None
+                        ) -> Clearance:
+    """Min distance between the ego polygons and each obstacle's polygons at the same times
+    (only where ``present[id]`` is True, when given: an obstacle off the map is nowhere)."""
     best, t_best, who, first = np.inf, float(t[0]), None, None
     for oid, polys in obstacle_polys.items():
         d = shapely.distance(ego_poly, polys)
+        if present is not None and oid in present:
+            d = np.where(present[oid], d, np.inf)
         k = int(np.argmin(d))
         if d[k] < best:
             best, t_best, who = float(d[k]), float(t[k]), oid
@@ -47,3 +52,60 @@ def footprint_clearance(ego_poly: np.ndarray, obstacle_polys: dict[int, np.ndarr
             first = float(t[hit[0]])
     return Clearance(min_distance_m=float(best), collision=bool(best <= 0.0), t_min_s=t_best,
                      obstacle_id=who, t_first_contact_s=first)
+
+
+COLLISION_KINDS = ("front", "side", "struck_from_behind")
+
+
+@dataclass(frozen=True)
+class Collision:
+    """A contact of the ego footprint with an obstacle: when, where on the ego car, how fast."""
+
+    obstacle_id: int
+    t_s: float
+    kind: str  # one of COLLISION_KINDS: the ego footprint's edge the contact lies on
+    relative_speed_mps: float  # |v_obstacle - v_ego| at contact, world frame
+
+    def to_dict(self) -> dict:
+        """The ``summary.json`` entry."""
+        return {"obstacle_id": self.obstacle_id, "t_s": self.t_s, "kind": self.kind,
+                "relative_speed_mps": self.relative_speed_mps}
+
+
+def contact_kind(ego_poly, obs_poly, cx: float, cy: float, yaw: float, length: float,
+                 width: float) -> str:
+    """Which edge of the ego footprint a contact lies on: front, side or rear (struck from
+    behind), from the contact region's centre in the ego frame, scaled by the half sizes."""
+    inter = shapely.intersection(ego_poly, obs_poly)
+    if inter.is_empty or inter.area <= 0.0:  # touching: the obstacle's point nearest the ego
+        p = shapely.shortest_line(ego_poly, obs_poly).coords[1]
+    else:
+        c = inter.centroid
+        p = (c.x, c.y)
+    dx, dy = p[0] - cx, p[1] - cy
+    xl = math.cos(yaw) * dx + math.sin(yaw) * dy
+    yl = -math.sin(yaw) * dx + math.cos(yaw) * dy
+    if abs(xl) / (0.5 * length) >= abs(yl) / (0.5 * width):
+        return "front" if xl > 0.0 else "struck_from_behind"
+    return "side"
+
+
+def collisions(t: np.ndarray, ego_xy: tuple[np.ndarray, np.ndarray, np.ndarray], ego_poly,
+               obstacles: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+               length: float, width: float) -> list[Collision]:
+    """First contact with each obstacle (``obstacles[id] = (polygons, x, y, present)`` on the
+    grid t), in time order."""
+    ex, ey, eyaw = ego_xy
+    vex, vey = np.gradient(ex, t), np.gradient(ey, t)
+    out = []
+    for oid, (polys, ox, oy, there) in obstacles.items():
+        hit = np.flatnonzero(there & shapely.intersects(ego_poly, polys))
+        if not hit.size:
+            continue
+        k = int(hit[0])
+        vx, vy = np.gradient(ox, t)[k], np.gradient(oy, t)[k]
+        kind = contact_kind(ego_poly[k], polys[k], float(ex[k]), float(ey[k]), float(eyaw[k]),
+                            length, width)
+        out.append(Collision(int(oid), float(t[k]), kind,
+                             float(math.hypot(vx - vex[k], vy - vey[k]))))
+    return sorted(out, key=lambda c: (c.t_s, c.obstacle_id))

@@ -52,6 +52,7 @@ def simulate(
     hook: StepHook | None = None,
     stop_at_standstill: bool = True,
     hook_path: bool | None = None,
+    until: Callable[[float, np.ndarray, Measurement], str | None] | None = None,
 ) -> SimResult:
     """Run the closed loop for ``duration`` s from the start of ``path`` at speed ``v0``.
 
@@ -60,7 +61,8 @@ def simulate(
     deceleration profile [m/s^2]; ``hook`` may replace it (see :data:`StepHook`). The run ends
     early at standstill when ``stop_at_standstill``. With ``hook_path`` the hook may switch the
     controller to a new reference path (``controller.set_path``): the simulator then measures
-    against the controller's current path.
+    against the controller's current path. ``until(t, plant_out, measurement)`` may end the run
+    early at a control step by returning the reason (the result's ``message``).
     """
     duration = check_range("duration", duration, 0.0, 3600.0, lo_open=True, unit="s")
     v0 = check_range("v0", v0, 0.0, 100.0, unit="m/s")
@@ -95,6 +97,7 @@ def simulate(
     bias = sensor.yaw_rate_bias
     last = n
     failure = None
+    stopped = None
     step = controller.step
     advance = plant.advance
     delta_cmd = 0.0
@@ -135,6 +138,11 @@ def simulate(
         if stop_at_standstill and out[3] <= 0.0 and decel_cmd > 0.0:
             last = k
             break
+        if until is not None:
+            reason = until(t, out, m)
+            if reason:
+                last, stopped = k, reason
+                break
         try:
             advance(delta_cmd, dt_control, decel_cmd)
         except PlantError as exc:  # the plant left its range: the run ends here, and says so
@@ -144,8 +152,10 @@ def simulate(
     if failure is not None:
         return SimResult(arrays=arrays, controller=controller.name, plant=plant.name,
                          success=False, message=failure)
+    if stopped is None:
+        stopped = "completed" if last == n else "standstill"
     return SimResult(arrays=arrays, controller=controller.name, plant=plant.name,
-                     success=True, message="completed" if last == n else "standstill")
+                     success=True, message=stopped)
 
 
 _COLS = {name: j for j, name in enumerate(FIELDS)}

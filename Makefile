@@ -27,8 +27,9 @@ browser:
 	    chromium chromium-driver >/dev/null) || echo "chromium could not be installed"; \
 	else echo "chromium missing and not root: the browser test will be skipped"; fi
 
+# the suite runs on every core (pytest-xdist): about 3.5 min on 2 cores
 test: venv lint browser
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n auto
 
 demo: venv
 	$(VENV)/bin/swerve run paper-scenario-1 --out out/demo

@@ -12,6 +12,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from swerve.cli import app
@@ -19,6 +21,7 @@ from swerve.scenarios.run import case_from_scenario, run_case
 from swerve.scenarios.schema import Scenario
 
 runner = CliRunner()
+F = dict(allow_nan=False, allow_infinity=False)
 LANE = 3.5
 ROAD = {"friction": 0.9, "left_limit_m": 5.25, "right_limit_m": -5.25}  # three lanes
 
@@ -159,3 +162,34 @@ def test_last_point_trigger_waits_and_acts_before_the_last_point():
     # it acts at the step after which the last point would be passed: the last point lies
     # within the one step the plan takes to take effect
     assert gap_at_plan - step - 1e-6 <= max(lb, ls) < gap_at_plan + 1e-6
+
+
+@st.composite
+def _traffic(draw):
+    """An obstacle ahead in the ego lane and 1-3 cars in the adjacent lanes, behind, alongside
+    or ahead, slower or faster."""
+    speed = draw(st.floats(50.0, 120.0, **F))
+    obs = [{"x_m": draw(st.floats(20.0, 70.0, **F)), "y_m": 0.0,
+            "speed_kmh": draw(st.sampled_from([0.0, draw(st.floats(0.0, 40.0, **F))]))}]
+    for _ in range(draw(st.integers(1, 3))):
+        x = draw(st.floats(-60.0, 40.0, **F))
+        if -4.5 - 4.671 < x < 0.0:
+            x -= 10.0  # not on top of the ego car... it is in another lane anyway
+        obs.append({"x_m": x, "y_m": draw(st.sampled_from([LANE, -LANE])),
+                    "speed_kmh": max(0.0, speed + draw(st.floats(-30.0, 40.0, **F)))})
+    return _scenario(obs, speed=speed, duration=6.0, name="random-traffic")
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_traffic())
+def test_random_traffic_the_report_is_what_happened(sc):
+    """Whatever the traffic: outcome collision exactly when ``collisions`` is not empty, the
+    drivability checker agrees, and an Avoid verdict is never followed by a contact with a car
+    the planner saw (every road user was in its view)."""
+    pytest.importorskip("commonroad_dc")
+    s = run_case(case_from_scenario(sc)).summary
+    assert (s["outcome"] == "collision") == bool(s["collisions"])
+    o = s["oracles"]
+    assert o["agree"] is True, o.get("disagreement")
+    if s["verdict"] == "avoid":
+        assert s["collisions"] == [], s["collisions"]

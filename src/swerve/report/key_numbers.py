@@ -263,7 +263,8 @@ def _swerve_off_road(s: dict) -> str:
 
 def _cr_collision(o: dict) -> str:
     c = _sub(_sub(o, "commonroad"), "collision")
-    return f"contact with{_obstacle(c.get('obstacle_id'))}{_at(c.get('first_contact_s'))}"
+    oid = c.get("swerve_obstacle_id", c.get("obstacle_id"))  # a built scenario: swerve's id
+    return f"contact with{_obstacle(oid)}{_at(c.get('first_contact_s'))}"
 
 
 def _cr_off_road(o: dict) -> str:

@@ -116,6 +116,20 @@ def run_stretch(run, margin: float = 10.0) -> tuple[float, float]:
             float(np.max(s)) + 0.5 * veh.length + margin)
 
 
+def _behind_start(run, xlo: float, reach: float = 60.0) -> float:
+    """The farthest start behind ``xlo`` (at most ``reach`` m) of a road user that later comes
+    into the drawn stretch (a car from behind), so that its first footprint is drawn too."""
+    best = xlo
+    for tr, (x, y, _) in _obstacles(run):
+        ok = np.isfinite(x)
+        if not ok.any():
+            continue
+        s, _ = to_road(run, x[ok], y[ok])
+        if s[0] < xlo and np.max(s) > xlo:
+            best = min(best, float(s[0]) - 0.5 * tr.length - 2.0)
+    return max(best, xlo - reach)
+
+
 def to_road(run, x, y):
     """World points to road coordinates ``(s - s_front0, e)``: station along ``run.road`` from
     the ego front bumper at t = 0 and lateral offset from it (left +); beyond the road's ends,
@@ -214,6 +228,7 @@ def _top_view(run, title: str):
     s0 = run.s_front0
     lo, hi = run_stretch(run, margin=5.0)
     xlo, xhi = lo - s0, hi - s0
+    xlo = min(xlo, _behind_start(run, xlo))
     fig, ax = plt.subplots(figsize=(13, 5.6), constrained_layout=True)
     e_span = [lim.right, lim.left]  # lateral extent of what is drawn (clamped, see below)
     ego_span: list[float] = []

@@ -23,6 +23,7 @@ from swerve.scenarios.run import run_case  # noqa: E402
 runner = CliRunner()
 SHIPPED = Path(__file__).parents[2] / "src" / "swerve" / "scenarios" / "commonroad_files"
 DATA = Path(__file__).parents[1] / "data" / "commonroad"
+SPEED_KMH = {"ZAM-Ramp-1_1-T-1": 50.0}  # its planning problem starts at rest
 FILES = sorted(SHIPPED.glob("*.xml")) + sorted(DATA.glob("*.xml"))
 ENDINGS = {"duration", "map_end", "recording_end", "standstill", "passed", "plant_error"}
 
@@ -34,7 +35,8 @@ def runs():
     def get(path: Path):
         if path not in cache:
             try:
-                cache[path] = run_case(load_commonroad(path))
+                cache[path] = run_case(load_commonroad(path,
+                                                       speed_kmh=SPEED_KMH.get(path.stem)))
             except UnsupportedScenario as e:
                 cache[path] = e
         return cache[path]
@@ -92,6 +94,16 @@ def test_beyond_the_map_is_reported_not_a_departure():
     road = s["oracles"]["commonroad"]["road"]
     assert road["checked_until_s"] == pytest.approx(s["beyond_map_from_s"], abs=0.011)
     assert s["oracles"]["commonroad_on_road"] is True and s["oracles"]["agree"] is True
+
+
+def test_a_start_behind_the_map_is_reported_not_a_departure():
+    """The ramp's planning problem puts the ego rear behind the start of the lanelets: that part
+    is off the map (on_map_from_s), not off the road, and the oracles agree."""
+    s = run_case(load_commonroad(DATA / "ZAM-Ramp-1_1-T-1.xml", speed_kmh=50.0)).summary
+    assert s["on_map_from_s"] is not None and 0.0 < s["on_map_from_s"] < 1.0
+    road = s["oracles"]["commonroad"]["road"]
+    assert road["checked_from_s"] == pytest.approx(s["on_map_from_s"])
+    assert s["oracles"]["agree"] is True and s["oracles"]["commonroad_on_road"] is True
 
 
 def test_an_obstacle_the_checker_cannot_take_is_named(monkeypatch):

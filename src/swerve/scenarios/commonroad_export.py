@@ -438,10 +438,12 @@ def _check_frame(case: CommonRoadCase, ego: EgoMotion, run) -> None:
 
 
 def commonroad_oracles(run, case: CommonRoadCase | None = None,
-                       road_until_s: float | None = None) -> dict:
+                       road_until_s: float | None = None,
+                       road_from_s: float | None = None) -> dict:
     """The drivability checker's verdicts on a run: ``commonroad_collision_free``,
-    ``commonroad_on_road`` and the details under ``commonroad``; road compliance only up to
-    ``road_until_s`` when given (the ego front bumper leaves the mapped road there)."""
+    ``commonroad_on_road`` and the details under ``commonroad``; road compliance only from
+    ``road_from_s`` (the ego rear enters the mapped road) up to ``road_until_s`` (its front
+    bumper leaves it), when given."""
     t0 = time.perf_counter()
     case = case or commonroad_case_for_run(run)
     built = case.source.startswith(BUILT_SOURCE)
@@ -452,12 +454,22 @@ def commonroad_oracles(run, case: CommonRoadCase | None = None,
     if built and coll["obstacle_id"] is not None:
         coll["swerve_obstacle_id"] = coll["obstacle_id"] - OBSTACLE_ID0
     road_ego = ego
-    if road_until_s is not None:
-        k = max(int(np.searchsorted(ego.t, road_until_s + _T_EPS)), 2)
-        road_ego = EgoMotion(ego.t[:k], ego.x[:k], ego.y[:k], ego.yaw[:k], ego.length,
-                             ego.width)
+    if road_until_s is not None or road_from_s is not None:
+        k1 = len(ego.t) if road_until_s is None else int(np.searchsorted(ego.t, road_until_s
+                                                                          + _T_EPS))
+        k0 = 0 if road_from_s is None else int(np.searchsorted(ego.t, road_from_s - _T_EPS))
+        k0 = min(k0, max(k1 - 2, 0))
+        k1 = max(k1, k0 + 2)
+        sl = slice(k0, k1)
+        road_ego = EgoMotion(ego.t[sl] - ego.t[k0], ego.x[sl], ego.y[sl], ego.yaw[sl],
+                             ego.length, ego.width)
     road = check_road(case.scenario, road_ego)
-    road["checked_until_s"] = float(road_ego.t[-1])
+    t_off = float(ego.t[0] if road_from_s is None else road_from_s)
+    for key in ("first_departure_s", "boundary_contact_s", "not_enclosed_s"):
+        if road.get(key) is not None:
+            road[key] += t_off  # back to run time
+    road["checked_from_s"] = t_off
+    road["checked_until_s"] = float(road_ego.t[-1]) + t_off
     return {
         "commonroad_collision_free": coll["collision_free"],
         "commonroad_on_road": road["on_road"],

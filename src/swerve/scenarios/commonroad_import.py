@@ -226,8 +226,8 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
     cog = pos  # CommonRoad's ST reference point
     ego_ll = _ego_lanelet(net, cog, psi)
     t_max = duration_s if duration_s is not None else MAX_DURATION_S
-    road, chain, s_front0, y_off, dpsi, beyond_map = _road(net, ego_ll, cog, psi, veh,
-                                                           v0 * t_max + 250.0)
+    road, chain, s_front0, y_off, dpsi, beyond_map, map_start = _road(
+        net, ego_ll, cog, psi, veh, v0 * t_max + 250.0)
     s_rear0 = s_front0 - veh.length
     if not file_obstacles:
         for o in list(scenario.static_obstacles) + list(scenario.dynamic_obstacles):
@@ -279,7 +279,7 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
                 tracks=tuple(tracks), lateral_offset=y_off, heading_offset=dpsi,
                 frame=(0.0, 0.0, 0.0), constant_curvature=False,
                 commonroad=CommonRoadCase(scenario, pp, source), summary_extra=extra,
-                map_end=beyond_map, recording_end=recording_end(tracks),
+                map_end=beyond_map, map_start=map_start, recording_end=recording_end(tracks),
                 end_at_map=duration_s is None)
 
 
@@ -404,7 +404,8 @@ def _chain(net, ego_ll, back: float, ahead: float):
 
 
 def _road(net, ego_ll, cog, psi, veh, ahead: float):
-    """(road, chain, s_front0, lateral offset, heading offset, station where the map ends)."""
+    """(road, chain, s_front0, lateral offset, heading offset, stations where the map ends and
+    where it starts)."""
     chain = _chain(net, ego_ll, ROAD_BACK + 50.0, ahead)
     pts = [chain[0].center_vertices]
     for ll in chain[1:]:
@@ -419,7 +420,9 @@ def _road(net, ego_ll, cog, psi, veh, ahead: float):
     road = Path.from_waypoints(x, y, ds=0.1)
     pr = road.project(cog[0], cog[1])
     map_end = float(full.s[-1]) - s0
-    return (road, chain, pr.s + veh.cog_to_front, pr.e, _wrap(psi - pr.psi_path), map_end)
+    map_start = float(full.s[0]) - s0
+    return (road, chain, pr.s + veh.cog_to_front, pr.e, _wrap(psi - pr.psi_path), map_end,
+            map_start)
 
 
 def _densify(v: np.ndarray, step: float = _SAMPLE) -> np.ndarray:

@@ -90,6 +90,7 @@ class Case:
     commonroad: CommonRoadCase | None = None
     summary_extra: dict = field(default_factory=dict)  # extra summary entries (CommonRoad)
     map_end: float = math.inf  # road station where the mapped road ends [m]
+    map_start: float = -math.inf  # road station where the mapped road starts [m]
     recording_end: float = math.inf  # time [s] the file's recorded traffic ends
     end_at_map: bool = False  # the run ends when the front bumper reaches map_end
     stop_when_passed: int | None = None  # a sweep point ends once past this track (+ SETTLE)
@@ -506,7 +507,8 @@ def run_oracles(run: RunResult, commonroad: bool = True) -> dict:
         out["commonroad_error"] = f"commonroad extra not installed ({e})"
         return out
     try:  # beyond the mapped road there is no road to judge: that part is reported as such
-        o = commonroad_oracles(run, road_until_s=s.get("beyond_map_from_s"))
+        o = commonroad_oracles(run, road_until_s=s.get("beyond_map_from_s"),
+                               road_from_s=s.get("on_map_from_s"))
     except Exception as e:  # noqa: BLE001 - the checker's failure is reported, not fatal
         out["commonroad_error"] = f"the drivability checker failed: {type(e).__name__}: {e}"
         return out
@@ -594,11 +596,18 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         outcome = "no_threat"
     ended_by = ("plant_error" if not res.success else
                 {"completed": "duration"}.get(res.message, res.message))
-    beyond = None  # when the ego front bumper passed the end of the mapped road
-    if math.isfinite(case.map_end):
+    # the part of the run on the mapped road: from when the ego rear is on it (a planning
+    # problem may start the car at the very start of the map) until its front bumper reaches
+    # the map's end; beyond the map there is no road to judge
+    beyond, on_map = None, None
+    if math.isfinite(case.map_end) or math.isfinite(case.map_start):
         s_c, _ = road.to_frenet(cx, cy)
-        past = np.flatnonzero(np.asarray(s_c) + 0.5 * vehicle.length >= case.map_end)
+        s_c = np.asarray(s_c)
+        past = np.flatnonzero(s_c + 0.5 * vehicle.length >= case.map_end)
         beyond = float(t[past[0]]) if past.size else None
+        if s_c[0] - 0.5 * vehicle.length < case.map_start:
+            on = np.flatnonzero(s_c - 0.5 * vehicle.length >= case.map_start)
+            on_map = float(t[on[0]]) if on.size else float(t[-1])
     last = sup.events[-1].verdict if sup.events else None
     first = sup.first.verdict if sup.first else None
     metrics = res.metrics()
@@ -639,6 +648,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         "collisions": [c.to_dict() for c in hits],
         "ended_by": ended_by,
         "beyond_map_from_s": beyond,
+        "on_map_from_s": on_map,
         "goal_reached": None,
     }
     summary.update(case.summary_extra)

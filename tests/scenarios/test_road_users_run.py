@@ -193,3 +193,16 @@ def test_random_traffic_the_report_is_what_happened(sc):
     assert o["agree"] is True, o.get("disagreement")
     if s["verdict"] == "avoid":
         assert s["collisions"] == [], s["collisions"]
+
+
+def test_oncoming_car_in_the_left_lane():
+    """An oncoming car in the left lane (speed_kmh < 0) closing at 170 km/h: the swerve goes
+    right; with the last-point trigger an oncoming car in the ego lane, which no braking
+    avoids, is acted on at once."""
+    s = _run(_scenario([AHEAD, {"x_m": 60.0, "y_m": LANE, "speed_kmh": -80.0}]))
+    assert s["outcome"] == "avoided" and s["side"] == "right" and s["collisions"] == []
+    late = _run(_scenario([{"x_m": 120.0, "y_m": 0.0, "speed_kmh": -60.0}], duration=4.0,
+                          trigger="last-point"))
+    assert late["last_point_to_brake_m"] is None
+    assert late["ttc_s"] == pytest.approx(120.0 / (25.0 + 60.0 / 3.6), rel=1e-6)  # at t = 0
+    assert late["outcome"] == "avoided" and late["collisions"] == []

@@ -129,7 +129,7 @@ class ObstacleChange(_Strict):
     """``[[obstacle.change]]``: a later change of an obstacle's motion."""
 
     at_s: float = Field(gt=0.0)
-    speed_kmh: float | None = Field(None, ge=0.0, le=250.0)
+    speed_kmh: float | None = Field(None, ge=-250.0, le=250.0)
     lateral_speed_mps: float | None = Field(None, ge=-20.0, le=20.0)
 
 
@@ -140,7 +140,7 @@ class ObstacleTable(_Strict):
     width_m: float = Field(1.8, gt=0.0, le=50.0)  # a barrier across the whole road
     x_m: float = Field(25.0, ge=-200.0)  # < 0: alongside or behind the ego front bumper
     y_m: float = 0.0
-    speed_kmh: float = Field(0.0, ge=0.0, le=250.0)
+    speed_kmh: float = Field(0.0, ge=-250.0, le=250.0)  # along the road; < 0: oncoming
     lateral_speed_mps: float = Field(0.0, ge=-20.0, le=20.0)
     detected_at_s: float = Field(0.0, ge=0.0)
     change: list[ObstacleChange] = Field(default_factory=list)

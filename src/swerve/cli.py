@@ -425,6 +425,9 @@ def sweep(
     out: Annotated[Path | None, typer.Option(
         help="Output folder (default out/sweep-NAME).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print sweep.json's object.")] = False,
+    keep_min_period: Annotated[bool, typer.Option(
+        "--keep-min-period", help="Keep a TOML scenario's [planner] min_period_s at every "
+                                  "point (default: each point's own design's T_min).")] = False,
 ) -> None:
     """Closed-loop runs of one scenario over speeds, obstacle gaps and frictions: where can
     the car swerve, where must it brake? Writes sweep.json, sweep.csv and three maps."""
@@ -462,7 +465,8 @@ def sweep(
         err.print(f"[{done}/{total}] speed/friction groups done")
 
     try:
-        res = run_sweep(scenario, grid, plant=plant, workers=n, progress=progress)
+        res = run_sweep(scenario, grid, plant=plant, workers=n, progress=progress,
+                        keep_min_period=keep_min_period)
     except SwerveError as e:
         _fail(e)
     files = write_sweep(res, out if out is not None else Path("out") / f"sweep-{name}")

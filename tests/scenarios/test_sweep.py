@@ -116,14 +116,14 @@ def test_low_speed_swerves_stay_within_the_steering_rate(monkeypatch):
     """At 50 km/h a full-grip swerve 20 m ahead at T_min asks the wheel for more than its
     1 rad/s: the paper's planner (no rate bound) hits the limit and leaves ~0.85 m of tracking
     error; with the design's curvature-rate bound the swerve is slower, within the limit and
-    tracked to a few cm."""
+    tracked to a few cm. (With the scenario's T_min of 1.25 s: --keep-min-period.)"""
     import swerve.scenarios.run as run_mod
 
-    (r,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,))
+    (r,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,), keep_min_period=True)
     assert r["outcome"] == "avoided" and r["steer_limited_s"] == 0.0
     assert r["peak_steer_rate_radps"] < 1.0 and r["max_tracking_error_m"] < 0.1
     monkeypatch.setattr(run_mod, "curvature_rate_limit", lambda design: float("inf"))
-    (free,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,))
+    (free,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,), keep_min_period=True)
     assert free["outcome"] == "avoided" and free["steer_limited_s"] > 0.0
     assert free["peak_steer_rate_radps"] == pytest.approx(1.0, abs=0.01)
     assert free["max_tracking_error_m"] > 5.0 * r["max_tracking_error_m"]
@@ -194,3 +194,34 @@ def test_cli_bad_input_exits_2_naming_it(args, word, tmp_path):
     res = CliRunner().invoke(app, ["sweep", *args, "--out", str(tmp_path)])
     assert res.exit_code == 2, res.output
     assert word in res.output and "Traceback" not in res.output
+
+
+def test_each_point_gets_its_own_design_t_min(small):
+    """paper-scenario-1 sets min_period_s = 1.25 s (the paper's T_min at 90 km/h, mu 0.9): a
+    sweep point at another speed plans with its own design's T_min unless --keep-min-period."""
+    from swerve.control.design import design_cpc
+    from swerve.vehicle import ActuatorParams
+
+    sc = load("paper-scenario-1")
+    assert sc.planner.min_period_s == 1.25
+    assert small["T_min_source"] == "design"
+    act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
+    for v in GRID.speeds_kmh:
+        d = design_cpc(sc.vehicle.params(), act, v=v / 3.6, mu=0.9)
+        rows = [r for r in small["rows"] if r["speed_kmh"] == v and r["T_min_s"] is not None]
+        assert rows and all(r["T_min_s"] == pytest.approx(d.T_min) for r in rows)
+    kept = sweep("paper-scenario-1", SweepGrid((60.0,), (40.0,), (0.9,)), workers=1,
+                 keep_min_period=True)
+    assert kept["T_min_source"] == "scenario"
+    assert kept["rows"][0]["T_min_s"] == pytest.approx(1.25)
+    assert point_case("paper-scenario-1", 60.0, 40.0, 0.9).scenario.planner.min_period_s is None
+
+
+def test_keep_min_period_option(tmp_path):
+    res = CliRunner().invoke(app, ["sweep", "paper-scenario-1", "--speeds-kmh", "70", "--gaps-m",
+                              "40", "--workers", "1", "--keep-min-period", "--json",
+                              "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.stdout.strip().splitlines()[-1])
+    assert s["T_min_source"] == "scenario" and s["rows"][0]["T_min_s"] == pytest.approx(1.25)
+    assert json.loads((tmp_path / "sweep.json").read_text())["T_min_source"] == "scenario"

@@ -9,7 +9,9 @@ planner predicted; the planner's own last points to steer and to brake go beside
 How a point is made from the scenario:
 - TOML scenario or built-in: ``ego.speed_kmh``, ``road.friction`` and the *first* obstacle's
   ``x_m`` (the gap from the ego front bumper to its rear) are replaced; every other obstacle
-  and key stays.
+  and key stays, but ``[planner] min_period_s``: a point's T_min is its own design's (its
+  speed and friction), unless ``keep_min_period`` (``--keep-min-period``); ``sweep.json``'s
+  ``T_min_source`` says which (``design`` or ``scenario``), the rows' ``T_min_s`` the value.
 - CommonRoad XML: the file's own obstacles are left out and a static 4.5 m x 1.8 m box is
   injected in the ego lane at the gap, at the given speed and friction (as ``swerve run
   FILE.xml --speed-kmh V --no-file-obstacles --obstacle-at-m X``); beyond the mapped road the
@@ -149,8 +151,11 @@ def _duration(gap_m: float, obstacle_length_m: float, obstacle_speed_mps: float,
     return min(max(at_least, t_pass + SETTLE_S), 600.0)
 
 
-def point_case(source: str, speed_kmh: float, gap_m: float, mu: float):
-    """The :class:`~swerve.scenarios.run.Case` of one grid point (see the module docstring)."""
+def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
+               keep_min_period: bool = False):
+    """The :class:`~swerve.scenarios.run.Case` of one grid point (see the module docstring);
+    a TOML ``[planner] min_period_s`` is dropped (the point's own design gives T_min) unless
+    ``keep_min_period``."""
     point = f"@{speed_kmh:g}kmh+{gap_m:g}m,mu{mu:g}"
     v = speed_kmh / 3.6
     if _is_xml(source):
@@ -175,6 +180,8 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float):
     d = sc.model_dump()
     d["ego"]["speed_kmh"] = speed_kmh
     d["road"]["friction"] = mu
+    if not keep_min_period:  # the point's own speed and friction give its own T_min
+        d["planner"]["min_period_s"] = None
     first = d["obstacle"][0]
     first["x_m"] = gap_m
     d["scenario"]["duration_s"] = _duration(gap_m, first["length_m"], first["speed_kmh"] / 3.6,
@@ -202,7 +209,7 @@ def _row(speed_kmh: float, gap_m: float, mu: float, summary: dict | None,
 
 
 def run_group(source: str, speed_kmh: float, mu: float, gaps_m: Sequence[float],
-              plant: str | None = None) -> list[dict]:
+              plant: str | None = None, keep_min_period: bool = False) -> list[dict]:
     """Every gap at one speed and friction: one design, one closed-loop run per gap."""
     from swerve.control.design import design_cpc
     from swerve.scenarios.run import run_case
@@ -211,7 +218,7 @@ def run_group(source: str, speed_kmh: float, mu: float, gaps_m: Sequence[float],
     rows, design = [], None
     for gap in gaps_m:
         try:
-            case = point_case(source, speed_kmh, gap, mu)
+            case = point_case(source, speed_kmh, gap, mu, keep_min_period=keep_min_period)
         except ScenarioError as e:  # this point cannot be represented: a refusal is a result
             rows.append(_row(speed_kmh, gap, mu, None, str(e)))
             continue
@@ -248,8 +255,13 @@ def _by_speed(rows: list[dict]) -> list[dict]:
 
 
 def sweep(source: str, grid: SweepGrid, *, plant: str | None = None, workers: int = 1,
-          progress: Callable[[int, int], None] | None = None) -> dict:
-    """Run every grid point; the ``sweep.json`` object (rows, counts, per-speed boundaries)."""
+          progress: Callable[[int, int], None] | None = None,
+          keep_min_period: bool = False) -> dict:
+    """Run every grid point; the ``sweep.json`` object (rows, counts, per-speed boundaries).
+
+    Each point's T_min is its own design's (``T_min_source = "design"``), unless
+    ``keep_min_period`` keeps a TOML scenario's ``[planner] min_period_s`` at every point
+    (``"scenario"``; points of a scenario without one use their design's)."""
     name = check_source(source)
     workers = int(check_range("--workers", workers, 1, 256, err=ScenarioError))
     groups = [(v, mu) for mu in grid.mus for v in grid.speeds_kmh]
@@ -264,27 +276,41 @@ def sweep(source: str, grid: SweepGrid, *, plant: str | None = None, workers: in
     if workers == 1:
         parts = []
         for v, mu in groups:
-            parts.append(run_group(source, v, mu, grid.gaps_m, plant))
+            parts.append(run_group(source, v, mu, grid.gaps_m, plant, keep_min_period))
             tick()
     else:
-        parts = _dask_groups(source, groups, grid.gaps_m, plant, workers, tick)
+        parts = _dask_groups(source, groups, grid.gaps_m, plant, workers, tick,
+                             keep_min_period)
     rows = [r for part in parts for r in part]
     counts = {k: sum(r["outcome"] == k for r in rows) for k in OUTCOMES}
     return {"scenario": name, "source": str(source), "plant": plant, "points": len(rows),
+            "T_min_source": _t_min_source(source, keep_min_period),
             "grid": {"speeds_kmh": list(grid.speeds_kmh), "gaps_m": list(grid.gaps_m),
                      "mus": list(grid.mus)},
             "counts": counts, "by_speed": _by_speed(rows), "rows": rows,
             "workers": workers, "wall_time_s": time.perf_counter() - t0}
 
 
-def _dask_groups(source, groups, gaps, plant, workers: int, tick) -> list[list[dict]]:
+def _t_min_source(source: str, keep_min_period: bool) -> str:
+    """Where the points' T_min came from: "design" (each point's own) or "scenario" (the
+    scenario's min_period_s at every point)."""
+    if not keep_min_period or _is_xml(source):
+        return "design"
+    from swerve.scenarios.builtin import load
+
+    return "scenario" if load(source).planner.min_period_s is not None else "design"
+
+
+def _dask_groups(source, groups, gaps, plant, workers: int, tick,
+                 keep_min_period: bool = False) -> list[list[dict]]:
     try:
         import dask
         from dask.callbacks import Callback
     except ImportError as e:
         raise ScenarioError(f"--workers {workers} needs Dask (pip install 'swerve[sweep]'), or "
                             f"use --workers 1: {e}") from None
-    tasks = [dask.delayed(run_group, pure=False)(source, v, mu, tuple(gaps), plant)
+    tasks = [dask.delayed(run_group, pure=False)(source, v, mu, tuple(gaps), plant,
+                                                 keep_min_period)
              for v, mu in groups]
 
     class _Tick(Callback):

@@ -196,6 +196,8 @@ def run(
     except SwerveError as e:
         _fail(e)
     report = _write_run(res, out_dir, static)
+    for w in res.summary.get("warnings") or ():
+        err.print(f"warning: {w}")
     if json_out:
         _print_json(res.summary)
     else:
@@ -346,7 +348,7 @@ def _print_run(s: dict, report: Path, static: dict | None) -> None:
     # what happened, in the report's words: contacts, what ended the run, the oracles
     for label, text, css in key_lines(s):
         if label in ("collision", "note", "run ended", "swerve oracle",
-                     "CommonRoad drivability checker", "oracles disagree"):
+                     "CommonRoad drivability checker", "oracles disagree", "warning"):
             red = css == DISAGREE or label == "collision"
             rows.append((f"[red]{label}[/red]" if red else label, text))
     for a, b in rows:

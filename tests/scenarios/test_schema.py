@@ -32,7 +32,7 @@ def test_every_table_but_obstacle_may_be_omitted():
     (_sc(ego={"speed_kmh": math.nan}), "ego.speed_kmh"),
     ({"obstacle": [{"width_m": -1.8}]}, "obstacle[0].width_m"),
     ({"obstacle": [{"x_m": -250.0}]}, "obstacle[0].x_m"),
-    ({"obstacle": [{"speed_kmh": -5.0}]}, "obstacle[0].speed_kmh"),
+    ({"obstacle": [{"speed_kmh": -300.0}]}, "obstacle[0].speed_kmh"),
     ({"obstacle": [{"change": [{"at_s": 1.0, "colour": 3}]}]}, "colour"),
     (_sc(road={"left_limit_m": 0.5, "right_limit_m": -0.5}), "road limits"),
     (_sc(planner={"policy": "swerve-always"}), "planner.policy"),

@@ -51,6 +51,10 @@ Defaults (``PlannerConfig``) and why:
   (:func:`swerve.control.design.steering.curvature_rate_limit`, which ``swerve run`` uses).
   A finite bound lengthens the quickest manoeuvre beyond ``T_min`` until its rate fits, and
   every candidate of Algorithm 1 must keep it.
+- ``latency_s = 0``: how long after the planning instant a plan takes effect (``swerve run``'s
+  ``[planner] latency_ms``): the manoeuvre starts ``t_start = T_r + latency_s`` after it, so
+  the last point to steer holds the latency, and braking predictions add it to the brake's
+  own delay.
 Ties between the sides go left.
 
 Every road user counts: obstacles ahead, alongside and behind, in every lane, each with its

@@ -74,7 +74,7 @@ def plan_from(ego: EgoState, road: RoadLimits, obstacles: Sequence[Obstacle],
     obstacles = tuple(obstacles)
     if validate:
         check_inputs(ego, road, obstacles, config)
-    t0 = config.T_r
+    t0 = config.t_start
     pre = straight_prefix(ego, road, t0) if prefix is None else np.ascontiguousarray(prefix)
     obs = obstacle_rows(obstacles)
     out = np.empty(kn.out_size(len(obstacles)))

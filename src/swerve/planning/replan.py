@@ -129,7 +129,7 @@ class Replanner:
             return self.active, ego_ref  # still collision free: keep the reference
         moved = tuple(Obstacle(o.s + shift, o.y, o.length, o.width, o.v_x, o.v_y, o.heading,
                                o.id) for o in obstacles)
-        prefix = clip_rows(rows, cfg.T_r)
+        prefix = clip_rows(rows, cfg.t_start)
         verdict = plan_from(ego_ref, self.road, moved, cfg, prefix=prefix, force_threat=True,
                             prefer_side=self.active.side, validate=False)
         return verdict, ego_ref

@@ -147,10 +147,12 @@ class PlannerConfig:
     station_tol: float = 0.01
     search: str = "linear"
     rho_rate_max: float = math.inf
+    latency_s: float = 0.0
     _row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         _chk("config.mu", self.mu, 0.0, 1.5, lo_open=True)
+        _chk("config.latency_s", self.latency_s, 0.0, 5.0, unit="s")
         if isinstance(self.rho_rate_max, bool) or not (
                 isinstance(self.rho_rate_max, int | float) and self.rho_rate_max > 0.0):
             raise PlanningError(f"config.rho_rate_max must be > 0 1/(m s) (inf: no limit), got "
@@ -177,9 +179,17 @@ class PlannerConfig:
         _chk("config.station_tol", self.station_tol, 1e-4, 0.5, unit="m")
         object.__setattr__(self, "_row", np.array([
             self.mu, self.T_min, self.y_safe, self.y_step, self.T_step, self.n_max,
-            self.accel_margin, self.edge_margin, self.brake.delay_s, self.brake.jerk_mps3,
+            self.accel_margin, self.edge_margin, self.brake.delay_s + self.latency_s,
+            self.brake.jerk_mps3,
             self.station_tol, SEARCHES.index(self.search), POLICIES.index(self.policy),
             self.side_hysteresis, self.rho_rate_max], dtype=float))
+
+    @property
+    def t_start(self) -> float:
+        """When a manoeuvre starts after the planning instant: the planner latency (the plan
+        takes effect then) plus the preview time T_r (the controller reads the curvature v T_r
+        ahead), so the previewed curvature stays continuous."""
+        return self.T_r + self.latency_s
 
     def rho_max(self, v: float) -> float:
         """rho_max = accel_margin mu g / v^2 (section III-D.1)."""

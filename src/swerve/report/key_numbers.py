@@ -60,6 +60,7 @@ def key_lines(summary: dict) -> list[Line]:
     if any(c.get("kind") == "struck_from_behind" for c in collisions):
         rows.append(("note", _FOLLOWER_NOTE, NOTE))
     rows.extend(_oracle_lines(s))
+    rows.extend(("warning", str(w), DISAGREE) for w in s.get("warnings") or ())
     return [r for r in rows if r is not None]
 
 

@@ -60,6 +60,8 @@ ROAD_BACK = 30.0
 """A TOML scenario's road path starts this far [m] behind the ego front bumper at t = 0."""
 BACK = 2.0
 """A new reference starts this far [m] behind the CoG, on the old one."""
+DT_CONTROL = 0.01
+"""The closed loop's control step [s] (:func:`swerve.sim.simulate`'s default)."""
 KNOT_DT = 0.01
 """Time step [s] at which a plan's closed-form curvature is sampled into the reference path."""
 ROAD_KNOT_DS = 1.0
@@ -122,6 +124,7 @@ class PlanEvent:
     ego: EgoState
     obstacles: tuple[Obstacle, ...]
     reference: Path | None = None  # the CoG reference built from an Avoid
+    t_effect: float | None = None  # when it took effect (t + the planner latency)
 
 
 @dataclass
@@ -220,7 +223,11 @@ class _Supervisor:
         self.first: PlanEvent | None = None
         self.trigger = case.scenario.planner.trigger or (
             "detection" if case.commonroad is None else "last-point")
-        self.dt_control = 0.01  # the closed loop's control step [s] (swerve.sim.simulate)
+        self.dt_control = DT_CONTROL
+        # a plan takes effect this many control steps after the step that asked for it
+        self.latency_s = config.latency_s
+        self.latency_steps = round(self.latency_s / self.dt_control)
+        self._pending: list[PlanEvent] = []
         self._warm_up()
         self.replanner = Replanner(self.limits, config)
 
@@ -238,7 +245,8 @@ class _Supervisor:
     def _watch(self, ego: EgoState, obs: list[Obstacle]) -> str | None:
         """The last-point trigger: why to act now, or None to keep watching. Acts when the last
         point to brake (to the obstacle's speed if it moves the same way) or to steer would be
-        passed before a plan issued now takes effect (one control step); at once when it is
+        passed before a plan issued now takes effect (the latency, at least one control step;
+        the last points already hold the T_r preview prefix); at once when it is
         already passed (a cut-in seen late) or the obstacle cannot be braked to (oncoming)."""
         if not obs:
             return None
@@ -246,7 +254,7 @@ class _Supervisor:
         if isinstance(v, NoThreat) or v.critical is None:
             return None
         o = obs[v.critical]
-        gap = o.s - max(ego.v - o.v_x, 0.0) * self.dt_control
+        gap = o.s - max(ego.v - o.v_x, 0.0) * max(self.latency_s, self.dt_control)
         lb = v.last_point_to_brake_m
         if lb is None:
             return "last point: an obstacle it cannot brake to"
@@ -258,19 +266,29 @@ class _Supervisor:
         return None
 
     def _ego_state(self, t: float, out) -> EgoState:
-        """Ego at its front-bumper station, with the lateral state of the current reference."""
+        """Ego at its front-bumper station: the measured lateral state (footprint centre line
+        offset, heading relative to the road, path curvature r / v) until a plan is executed;
+        then the executed reference's, from which a re-plan continues (the previewed
+        curvature stays continuous)."""
         veh = self.vehicle
         pr = self.road.project(out[0], out[1], self._s_road)
         self._s_road = pr.s
         s_front = pr.s + veh.cog_to_front - self.case.s_front0
+        v = max(float(out[3]), 0.5)
         if self.active is not None:
             y, psi, rho = self.active.verdict.path.state(t - self.active.t)
+            rho_path = rho
         else:
-            y, psi, rho = self.case.lateral_offset, 0.0, self.limits.curvature
-        v = max(float(out[3]), 0.5)
+            off = veh.cog_to_centre
+            fc = self.road.project(out[0] + off * math.cos(out[2]),
+                                   out[1] + off * math.sin(out[2]), pr.s)
+            y = fc.e
+            psi = (float(out[2]) - fc.psi_path + math.pi) % (2.0 * math.pi) - math.pi
+            rho = float(out[5]) / v
+            rho_path = float(self.road.curvature_at(pr.s))  # the lane the brake keeps to
         # what full braking would deliver now on this path: the planner's braking predictions
         # use the same cornering-limited deceleration the brake request below executes
-        a_brake = BrakeParams.cornering_limit(v, rho, self.config.mu, veh)
+        a_brake = BrakeParams.cornering_limit(v, rho_path, self.config.mu, veh)
         return EgoState(v=v, y=y, psi=psi, rho=rho, length=veh.length, width=veh.width,
                         s=s_front, a_brake=a_brake)
 
@@ -281,12 +299,28 @@ class _Supervisor:
         """Full braking, less on a bend: each axle keeps lateral grip for the path (ESC-like)."""
         return BrakeParams.cornering_limit(max(m.v, 0.0), m.kappa, self.config.mu, self.vehicle)
 
+    def _apply(self, ev: PlanEvent, t: float, m) -> None:
+        """A plan takes effect: the controller follows its reference, or braking starts."""
+        ev.t_effect = t
+        if isinstance(ev.verdict, Brake):
+            self.braking = True
+            return
+        if self.transform is not None:
+            ev.verdict = self.transform(ev.verdict)
+        ev.reference = self._reference(ev.verdict, m, tau=t - ev.t)
+        self.ctrl.set_path(ev.reference)
+        self.active = ev
+
     def __call__(self, t: float, out, m) -> float:
         if self.braking:
             return self._brake(m)
         if not any(t >= tr.detected_at for tr in self.tracks):
             return 0.0
         ego = self._ego_state(t, out)
+        while self._pending and self._pending[0].t + self.latency_s <= t + 1e-9:
+            self._apply(self._pending.pop(0), t, m)  # a plan asked for latency_s ago
+            if self.braking:
+                return self._brake(m)
         obs = self._obstacles(t, ego)
         before = self.replanner.active
         watch = None
@@ -308,23 +342,22 @@ class _Supervisor:
                        obstacles=tuple(obs))
         self.first = self.first or ev
         self.events.append(ev)
-        if isinstance(verdict, Avoid) and verdict is not before:
-            if self.transform is not None:
-                ev.verdict = verdict = self.transform(verdict)
-            ev.reference = self._reference(verdict, m)
-            self.ctrl.set_path(ev.reference)
-            self.active = ev
-        elif isinstance(verdict, Brake):
-            self.braking = True
-            return self._brake(m)
+        if (isinstance(verdict, Avoid) and verdict is not before) or isinstance(verdict, Brake):
+            if self.latency_steps == 0:
+                self._apply(ev, t, m)
+                if self.braking:
+                    return self._brake(m)
+            else:
+                self._pending.append(ev)
         return 0.0
 
-    def _reference(self, verdict: Avoid, m) -> Path:
-        """The CoG reference of a plan, starting at the CoG's projection on the current one."""
+    def _reference(self, verdict: Avoid, m, tau: float = 0.0) -> Path:
+        """The CoG reference of a plan from ``tau`` after its planning instant (the latency),
+        starting at the CoG's projection on the current one."""
         p = verdict.path
-        horizon = max(p.t_finish, 0.0) + 3.0
+        horizon = max(p.t_finish - tau, 0.0) + 3.0
         ts = np.arange(0.0, horizon + KNOT_DT, KNOT_DT)
-        rho = np.asarray(p.rho(ts))
+        rho = np.asarray(p.rho(ts + tau))
         # start BACK m behind the CoG on the old reference (its curvature there), so that the
         # CoG projects inside the new path, not onto its straight extension
         old = self.ctrl.path
@@ -342,7 +375,7 @@ class _Supervisor:
             kappa = self.limits.curvature
             rho = np.concatenate([
                 old.curvature(s_b),
-                rho - kappa + self.road.curvature(self._s_road + p.v * ts),
+                rho - kappa + self.road.curvature(self._s_road + p.v * ts),  # from now on
                 self.road.curvature(self._s_road + s_t - BACK)])
             s_k = np.concatenate([s_k, s_t])
         x0, y0, p0 = old.pose_at(m.s - BACK)
@@ -396,7 +429,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
                          f"vehicle and actuator, not this case's (v = {v0:g} m/s, mu = {mu:g})")
     T_min = sc.planner.min_period_s or design.T_min
     config = PlannerConfig(mu=mu, T_min=T_min, T_r=design.T_r, y_safe=sc.planner.safety_margin_m,
-                           policy=sc.planner.policy, rho_rate_max=curvature_rate_limit(design))
+                           policy=sc.planner.policy, rho_rate_max=curvature_rate_limit(design),
+                           latency_s=planner_latency(sc))
     duration = case.duration
     lane = _initial_reference(case, vehicle)
     ctrl = CurvaturePreviewController.from_design(design)
@@ -485,6 +519,13 @@ class _RunEnd:
             if (s_c - s_ego) * vx < 0.0 and abs(vx) > STANDSTILL_MPS:
                 return True
         return False
+
+
+def planner_latency(sc: Scenario) -> float:
+    """``[planner] latency_ms`` [s], rounded up to the control step (None: one step)."""
+    ms = sc.planner.latency_ms
+    lat = DT_CONTROL if ms is None else ms / 1000.0
+    return math.ceil(lat / DT_CONTROL - 1e-9) * DT_CONTROL
 
 
 def run_oracles(run: RunResult, commonroad: bool = True) -> dict:
@@ -632,6 +673,9 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                               if e.verdict is None or isinstance(e.verdict, Avoid | Brake)) - 1),
         "plan_latency_us": {"median": statistics.median(lat) if lat else None,
                             "max": max(lat) if lat else None},
+        "planner_latency_ms": (None if getattr(sup, "latency_s", None) is None
+                               else 1000.0 * sup.latency_s),
+        "warnings": _warnings(sup, lat),
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
         "plant": plant_name,
         "y_safe_m": sup.config.y_safe,
@@ -662,6 +706,17 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                      ego_centre=(cx, cy, yaw), obstacle_log=obs_log, tracks=tracks,
                      events=sup.events, latencies_us=lat, frame=frame, limits=limits,
                      commonroad=case.commonroad, s_front0=s_f0)
+
+
+def _warnings(sup, latencies_us) -> list[str]:
+    """What the user must know about a run that its numbers do not say."""
+    out = []
+    lat_s = getattr(sup, "latency_s", None)
+    if lat_s is not None and latencies_us and max(latencies_us) > 1e6 * lat_s:
+        out.append(f"a plan took {max(latencies_us) / 1e3:.2f} ms to compute, more than the "
+                   f"planner latency of {1e3 * lat_s:.0f} ms the run assumed ([planner] "
+                   f"latency_ms): on the car it would have taken effect later")
+    return out
 
 
 def _world_footprint(road, tr: ObstacleTrack, t, s_f0: float):

@@ -117,6 +117,9 @@ class PlannerTable(_Strict):
     # (watch, act when the last point to brake or to steer is about to pass); None: detection
     # for a TOML scenario, last-point for a CommonRoad file
     trigger: Literal["detection", "last-point"] | None = None
+    # a plan takes effect this long after the control step that asked for it, rounded up to
+    # the control step (10 ms); None: one control step
+    latency_ms: float | None = Field(None, ge=0.0, le=1000.0)
 
 
 class PlantTable(_Strict):

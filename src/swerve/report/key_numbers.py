@@ -146,8 +146,12 @@ def _road(s: dict) -> Line | None:
 def _tracking(s: dict) -> Line | None:
     if not ("max_tracking_error_m" in s or "rms_tracking_error_m" in s):
         return None
-    return ("tracking", f"max tracking error {_q(s.get('max_tracking_error_m'), 'm', 3)}, "
-                        f"RMS {_q(s.get('rms_tracking_error_m'), 'm', 3)}", "")
+    text = (f"max tracking error {_q(s.get('max_tracking_error_m'), 'm', 3)}, "
+            f"RMS {_q(s.get('rms_tracking_error_m'), 'm', 3)}")
+    if _num(s.get("predicted_tracking_error_m")) is not None:
+        text += (f"; predicted {_q(s.get('predicted_tracking_error_m'), 'm', 3)} (linear "
+                 f"closed loop)")
+    return ("tracking", text, "")
 
 
 def _ttc(s: dict) -> Line | None:

@@ -664,6 +664,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         "last_point_to_brake_m": _num(first.last_point_to_brake_m) if first else None,
         "last_point_to_steer_m": _num(first.last_point_to_steer_m) if first else None,
         "max_tracking_error_m": metrics.max_error_m,
+        "predicted_tracking_error_m": _predicted_error(design, sup.events),
         "rms_tracking_error_m": metrics.rms_error_m,
         "peak_lateral_accel_g": metrics.peak_ay_g,
         "peak_sideslip_deg": metrics.peak_beta_deg,
@@ -706,6 +707,17 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                      ego_centre=(cx, cy, yaw), obstacle_log=obs_log, tracks=tracks,
                      events=sup.events, latencies_us=lat, frame=frame, limits=limits,
                      commonroad=case.commonroad, s_front0=s_f0)
+
+
+def _predicted_error(design, events) -> float | None:
+    """The largest peak tracking error the design's linear closed loop predicts for the plans
+    the car executed (:mod:`swerve.control.design.tracking`); None without one."""
+    from swerve.control.design.tracking import TrackingPredictor
+
+    peaks = [TrackingPredictor(design, ev.ego.v).peak_error(ev.verdict.path)
+             for ev in events if isinstance(getattr(ev, "verdict", None), Avoid)
+             and getattr(ev, "t_effect", None) is not None and hasattr(design, "loops")]
+    return max(peaks) if peaks else None
 
 
 def _warnings(sup, latencies_us) -> list[str]:

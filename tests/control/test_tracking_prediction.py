@@ -1,0 +1,42 @@
+"""The predicted tracking error (the design's linear closed loop) against the executed one.
+
+In the tyres' linear range (planned peak lateral acceleration at most 35 % of mu g) the
+nonlinear single-track plant is its tangent model, so the prediction must be the executed
+peak error within 10 %; the cases are single swerves that stay within the steering rate.
+"""
+
+import pytest
+
+from swerve.control.design.tracking import TrackingPredictor
+from swerve.planning import Avoid
+from swerve.scenarios.run import case_from_scenario, run_case
+from swerve.scenarios.schema import Scenario
+
+
+def _swerve(kmh: float, gap: float, mu: float):
+    sc = Scenario.from_dict({"scenario": {"name": "p", "duration_s": 8.0},
+                             "road": {"friction": mu}, "ego": {"speed_kmh": kmh},
+                             "obstacle": [{"x_m": gap}]})
+    return run_case(case_from_scenario(sc), oracles=False)
+
+
+@pytest.mark.parametrize("kmh, gap, mu", [(70, 70, 0.5), (90, 70, 0.9), (110, 70, 0.9),
+                                          (130, 70, 0.9)])
+def test_linear_range_prediction_is_the_executed_error(kmh, gap, mu):
+    run = _swerve(kmh, gap, mu)
+    s = run.summary
+    (ev,) = [e for e in run.events if isinstance(e.verdict, Avoid)]
+    path = ev.verdict.path
+    p = TrackingPredictor(run.design, ev.ego.v)
+    ts, _ = p.linear_error(path)
+    u = ev.ego.v ** 2 * max(abs(float(r)) for r in path.rho(ts)) / (mu * 9.81)
+    assert u <= 0.35 and s["steer_limited_s"] == 0.0 and s["outcome"] == "avoided"
+    assert s["predicted_tracking_error_m"] == pytest.approx(p.peak_error(path))
+    assert s["predicted_tracking_error_m"] == pytest.approx(s["max_tracking_error_m"], rel=0.10)
+
+
+def test_no_plan_no_prediction():
+    sc = Scenario.from_dict({"scenario": {"name": "p", "duration_s": 2.0},
+                             "obstacle": [{"x_m": 30.0, "y_m": 3.5}]})
+    s = run_case(case_from_scenario(sc), oracles=False).summary
+    assert s["outcome"] == "no_threat" and s["predicted_tracking_error_m"] is None

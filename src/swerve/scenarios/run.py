@@ -245,16 +245,16 @@ class _Supervisor:
     def _watch(self, ego: EgoState, obs: list[Obstacle]) -> str | None:
         """The last-point trigger: why to act now, or None to keep watching. Acts when the last
         point to brake (to the obstacle's speed if it moves the same way) or to steer would be
-        passed before a plan issued now takes effect (the latency, at least one control step;
-        the last points already hold the T_r preview prefix); at once when it is
-        already passed (a cut-in seen late) or the obstacle cannot be braked to (oncoming)."""
+        passed by the next control step, where a plan would come too late (the last points hold
+        the planner latency and the T_r preview); at once when it is already passed (a cut-in
+        seen late) or the obstacle cannot be braked to (oncoming)."""
         if not obs:
             return None
         v = plan(ego, self.limits, obs, self.config)
         if isinstance(v, NoThreat) or v.critical is None:
             return None
         o = obs[v.critical]
-        gap = o.s - max(ego.v - o.v_x, 0.0) * max(self.latency_s, self.dt_control)
+        gap = o.s - max(ego.v - o.v_x, 0.0) * self.dt_control  # at the next decision
         lb = v.last_point_to_brake_m
         if lb is None:
             return "last point: an obstacle it cannot brake to"

@@ -138,8 +138,8 @@ def run(
     no_file_obstacles: Annotated[bool, typer.Option(
         "--no-file-obstacles", help="CommonRoad: leave out the file's own obstacles.")] = False,
     duration_s: Annotated[float | None, typer.Option(
-        help="CommonRoad: simulated time [s] (default: until the ego car has passed the last "
-             "obstacle, plus 3 s, or the end of the map or the recording).")] = None,
+        help="CommonRoad: simulated time [s] (default: until the ego front bumper reaches the "
+             "end of the map or the recording ends, at most 15 s).")] = None,
     trigger: Annotated[str | None, typer.Option(
         help="When to act: detection (plan when a threat is first seen; TOML default) or "
              "last-point (act when the last point to brake or steer is about to pass; "

@@ -102,8 +102,9 @@ def test_tracks_are_looked_up_by_id(runs, tmp_path):
 @pytest.mark.parametrize("name", ["zam_over", "deu_test", "tutorial"])
 def test_road_edges_are_the_limits_and_the_lanelet_network_outline(runs, name):
     """Each drawn road edge is at ``limits.left``/``right`` from the lane centre line and, on
-    these files (constant cross-section, map covering the run), on the outline of the lanelet
-    network: the outer bounds of the outermost lanelets."""
+    these files (constant cross-section), where the map is, on the outline of the lanelet
+    network: the outer bounds of the outermost lanelets (the run ends at the map's end; the
+    drawn stretch goes on a little beyond it)."""
     shapely = pytest.importorskip("shapely")
     from shapely.ops import unary_union
 
@@ -126,7 +127,9 @@ def test_road_edges_are_the_limits_and_the_lanelet_network_outline(runs, name):
         s, e = run.road.to_frenet(P[:, 0], P[:, 1])
         np.testing.assert_allclose(e, e_lim, atol=1e-6)
         np.testing.assert_allclose(s, edges["s"], atol=1e-3)
-        pts = shapely.points(P)
+        mapped = s <= run.s_front0 + run.summary["commonroad"]["map_ahead_m"]
+        assert mapped.sum() > 0.5 * len(s)
+        pts = shapely.points(P[mapped])
         assert np.all(shapely.contains(area.buffer(0.02), pts)), side
         d = shapely.distance(area.boundary, pts)
         assert np.max(d) < 0.02, (side, float(np.max(d)))

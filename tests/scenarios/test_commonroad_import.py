@@ -107,7 +107,9 @@ def test_zam_over_imports_its_road_limits_and_obstacle():
     # the planner's constant curvature: the mean heading change of the centre line
     h = np.unwrap(np.arctan2(*np.diff(centre, axis=0).T[::-1]))
     s_mid = np.cumsum(np.hypot(*np.diff(centre, axis=0).T)) - 0.5
-    lo, hi = front - VEH.length, front + case.v0 * case.duration
+    lo = front - VEH.length
+    hi = min(front + case.v0 * case.duration,  # the run ends at the map's end
+             front + case.summary_extra["commonroad"]["map_ahead_m"])
     k_mean = (np.interp(hi, s_mid, h) - np.interp(lo, s_mid, h)) / (hi - lo)
     assert case.limits.curvature == pytest.approx(k_mean, abs=2e-5)
 

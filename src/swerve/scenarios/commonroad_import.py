@@ -45,13 +45,12 @@ objects. What becomes what, and the rules:
 - **Injected obstacles** (:class:`InjectedObstacle`): static boxes ``at_m`` from the ego front
   bumper along the lane, centred on the ego lane or the lane left or right of it; they are
   also added to the commonroad-io scenario as ``StaticObstacle``s with new ids.
-- **Duration** (unless given): until the ego car, at its initial speed, has passed the last
-  obstacle (or it has left the map), plus ``PASS_MARGIN_S``, at most ``MAX_DURATION_S``;
-  ``NO_OBSTACLE_DURATION_S`` without obstacles. The run also ends when the ego front bumper
-  reaches the end of the mapped road (``ended_by = map_end``: off the map the lanelet network,
-  and so the drivability checker, has no road) or the recording ends (``recording_end``: the
-  last state of the file's dynamic obstacles), whichever is first. A given duration runs in
-  full.
+- **Duration** (unless given): the run ends when the ego front bumper reaches the end of the
+  mapped road (``ended_by = map_end``: off the map the lanelet network, and so the drivability
+  checker, has no road) or the recording ends (``recording_end``: the last state of the
+  file's dynamic obstacles), whichever is first, at the latest after ``MAX_DURATION_S``; it
+  does not end early once the obstacles are passed (a follower may still close in). A given
+  duration runs in full.
 - **Friction**: 0.9 unless ``friction`` is given or the scenario's environment names its
   underground (``UNDERGROUND_FRICTION``).
 - **Frame**: the outputs are in the scenario's own Cartesian frame (``Case.frame`` identity);
@@ -93,12 +92,8 @@ MOVING_SPEED = 0.1
 """A dynamic obstacle predicted slower than this [m/s] throughout is treated as static."""
 CURVATURE_WINDOW = 10.0
 """Length [m] over which the road's curvature is averaged for the variation check."""
-PASS_MARGIN_S = 3.0
-"""The default duration runs this long [s] after the ego car has passed the last obstacle."""
 MAX_DURATION_S = 15.0
-"""Longest default duration [s] (an obstacle the ego car never passes)."""
-NO_OBSTACLE_DURATION_S = 6.0
-"""Default duration [s] without tracked obstacles (the TOML default)."""
+"""Longest default duration [s] (a long map with static obstacles only)."""
 MAX_HEADING_OFFSET = math.radians(30.0)
 """Largest ego heading [rad] relative to its lanelet: beyond it the ego is not following it."""
 DEFAULT_FRICTION = 0.9
@@ -248,7 +243,7 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
     else:
         # the default run also ends where the ego front bumper reaches the end of the mapped
         # road, or where the recording ends (``Case.map_end``, ``Case.recording_end``)
-        duration, _ = _default_duration(tracks, v0, veh)
+        duration = MAX_DURATION_S
         stretch = (s_rear0, min(s_front0 + v0 * duration, max(beyond_map, s_front0 + 1.0)))
     _check_intersections(net, chain, road, stretch)
     limits, dk = _limits_and_curvature(net, chain, road, stretch, v0, mu)
@@ -270,6 +265,7 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
             "road_curvature_1pm": limits.curvature,
             "road_curvature_departure_1pm": dk,
             "road_beyond_map_m": max(0.0, stretch[1] - beyond_map),
+            "map_ahead_m": beyond_map - s_front0,  # mapped road ahead of the ego front at t = 0
             "injected_obstacle_ids": injected_ids,
             "obstacles": info,
         },
@@ -676,23 +672,6 @@ def recording_end(tracks) -> float:
     when it records none)."""
     ends = [tr.t_vanish for tr in tracks if math.isfinite(tr.t_vanish)]
     return max(ends) if ends else math.inf
-
-
-def _default_duration(tracks, v0: float, veh) -> tuple[float, float]:
-    """(until the ego car (at v0) has passed the last obstacle, or it has left the map, plus
-    PASS_MARGIN_S, that time)."""
-    if not tracks:
-        return NO_OBSTACLE_DURATION_S, 0.0
-    t = np.arange(0.0, MAX_DURATION_S + 1e-9, 0.05)
-    rear = v0 * t - veh.length  # ego rear, from the ego front bumper at t = 0
-    last = 0.0
-    for tr in tracks:  # the last time it is on the map and not yet behind the ego rear
-        s_c, _, yaw = tr.footprint(t)
-        front = s_c + 0.5 * road_box(tr.length, tr.width, yaw)[0]
-        ahead = np.nonzero((rear <= front) & tr.exists(t))[0]
-        if ahead.size:
-            last = max(last, MAX_DURATION_S if ahead[-1] == len(t) - 1 else float(t[ahead[-1]]))
-    return min(last + PASS_MARGIN_S, MAX_DURATION_S), last
 
 
 def _inject(scenario, net, chain, road: Path, s_front0: float, ob: InjectedObstacle,

@@ -32,7 +32,7 @@ _ENDED_BY = {
     "map_end": "end of the mapped road",
     "recording_end": "end of the recorded obstacle data",
     "standstill": "the ego car at a standstill",
-    "passed": "the ego car past every obstacle",
+    "passed": "the ego car past the obstacle (a sweep point)",
     "plant_error": "the plant left its modelled range",
 }
 _FOLLOWER_NOTE = ("recorded followers in a replay do not react to the ego car: a car that "

@@ -137,7 +137,7 @@ def test_collisions_one_line_each_and_the_follower_note():
     ("duration", "end of the scenario duration at 8.3 s"),
     ("recording_end", "end of the recorded obstacle data at 8.3 s"),
     ("standstill", "the ego car at a standstill at 8.3 s"),
-    ("passed", "the ego car past every obstacle at 8.3 s"),
+    ("passed", "the ego car past the obstacle (a sweep point) at 8.3 s"),
     ("plant_error", "the plant left its modelled range at 8.3 s (beta 40 deg)"),
 ])
 def test_how_the_run_ended(by, text):

@@ -59,8 +59,9 @@ def plan(ego: EgoState, road: RoadLimits, obstacles: Sequence[Obstacle],
          config: PlannerConfig) -> Avoid | Brake | NoThreat:
     """Plan in closed form: collision areas (eq. 12-14), manoeuvres (eq. 15-16), Algorithm 1."""
     # Obstacles entirely behind the ego front bumper, and obstacles not slower than the ego car,
-    # are no threat (the latter still constrain a swerve while alongside). Raises PlanningError
-    # only on invalid input; an unavoidable obstacle is a ``Brake``.
+    # are no threat (no collision area), but every road user that can meet the manoeuvre
+    # (alongside, faster from behind, oncoming) still constrains the swerve. Raises
+    # PlanningError only on invalid input; an unavoidable obstacle is a ``Brake``.
     return plan_from(ego, road, obstacles, config)
 
 

@@ -84,8 +84,9 @@ def lanelet_boundaries(run) -> list[tuple[int, np.ndarray, np.ndarray]]:
 
 def commonroad_obstacle_outlines(run) -> list[tuple[int, np.ndarray]]:
     """(CommonRoad obstacle id, outline (N, 2)) of every obstacle of a CommonRoad run's scenario
-    at the planning problem's initial time step (t = 0), in the output frame; also those the
-    import left out (behind the ego car). Empty for a run without ``run.commonroad``."""
+    at the planning problem's initial time step (t = 0), in the output frame (also one with no
+    state in the run's time, which the import leaves out). Empty for a run without
+    ``run.commonroad``."""
     cr = run.commonroad
     if cr is None or getattr(cr, "scenario", None) is None:
         return []

@@ -40,8 +40,10 @@ objects. What becomes what, and the rules:
   velocity from a piecewise-constant fit of the prediction: a new segment (a
   ``MotionChange``, swerve re-plans on it) wherever the predicted velocity departs by more
   than ``REPLAN_SPEED_TOL`` from the segment's constant velocity (the secant over the
-  segment), constant velocity after the prediction ends. One that appears later is detected
-  when it appears. An obstacle that overlaps the ego car at t = 0 is refused.
+  segment), constant velocity after the prediction ends (and from its initial state when it
+  has none: the checker, and so the judge, sees such an obstacle only at that state). One that
+  appears later is detected when it appears. An obstacle that overlaps the ego car at t = 0 is
+  refused.
 - **Injected obstacles** (:class:`InjectedObstacle`): static boxes ``at_m`` from the ego front
   bumper along the lane, centred on the ego lane or the lane left or right of it; they are
   also added to the commonroad-io scenario as ``StaticObstacle``s with new ids.
@@ -643,6 +645,11 @@ def _file_tracks(scenario, road: Path, s_front0: float, s_rear0: float, y_off: f
             s_c0 -= vx0 * t[0]  # the model back to t = 0 if it appears later
             y_c0 -= vy0 * t[0]
             changes = tuple(MotionChange(ts, float(vv[0]), float(vv[1])) for ts, vv in segs[1:])
+        elif dynamic and len(ks) == 1:  # no prediction: constant velocity from its state
+            speed = _scalar(getattr(o.initial_state, "velocity", 0.0) or 0.0)
+            vx0, vy0 = speed * math.cos(yaw_rel[0]), speed * math.sin(yaw_rel[0])
+            s_c0 -= vx0 * t[0]
+            y_c0 -= vy0 * t[0]
         samples = TrackSamples(t=t, s=F[:, 0] - s_front0, y=F[:, 1], yaw=yaw_rel)
         # the checker's rule: a dynamic obstacle exists from its first to its last state
         t_vanish = float(t[-1]) if dynamic else math.inf

@@ -87,6 +87,7 @@ class ObstacleTrack:
     t_appear: float = 0.0
     t_vanish: float = math.inf
     samples: TrackSamples | None = field(default=None, compare=False, repr=False)
+    _G: np.ndarray = field(init=False, repr=False, compare=False)  # the pieces, as a table
 
     def __post_init__(self) -> None:
         name = f"obstacle[{self.id}]"
@@ -118,6 +119,7 @@ class ObstacleTrack:
             if c.at_s < last:
                 raise ScenarioError(f"{name}.change: at_s must not decrease")
             last = c.at_s
+        object.__setattr__(self, "_G", np.array(self._segments(), dtype=float))
 
     @classmethod
     def from_obstacle(cls, o, changes=(), **kw) -> ObstacleTrack:
@@ -146,7 +148,7 @@ class ObstacleTrack:
     def states(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(s_centre, y_centre, v_x, v_y) of the piecewise-constant-velocity model at times t."""
         t = np.asarray(t, dtype=float)
-        G = np.array(self._segments())
+        G = self._G
         idx = np.clip(np.searchsorted(G[:, 0], t, side="right") - 1, 0, len(G) - 1)
         dt = t - G[idx, 0]
         return (G[idx, 1] + G[idx, 3] * dt, G[idx, 2] + G[idx, 4] * dt, G[idx, 3], G[idx, 4])

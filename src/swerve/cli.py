@@ -207,14 +207,10 @@ def run(
 
 def _with_trigger(case, trigger: str):
     """The case with ``[planner] trigger`` set from ``--trigger``."""
-    import dataclasses
-
     triggers = ("detection", "last-point")
     if trigger not in triggers:
         raise SwerveError(f"--trigger must be one of {', '.join(triggers)}, got {trigger!r}")
-    sc = case.scenario
-    planner = sc.planner.model_copy(update={"trigger": trigger})
-    return dataclasses.replace(case, scenario=sc.model_copy(update={"planner": planner}))
+    return case.with_planner(trigger=trigger)
 
 
 def _commonroad_case(path: str, plant, speed_kmh, at_m: list[float], lanes: list[str],

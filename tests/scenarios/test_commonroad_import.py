@@ -244,7 +244,7 @@ def test_deu_test_avoided_at_its_own_speed():
     """Planned at detection (the paper's trigger) it swerves on the road; with the CommonRoad
     default, the last point, the swerve is the quickest one to the road edge and the car's
     tracking error takes a corner beyond it: both oracles say so."""
-    det = _with_trigger(load_commonroad(DEU), "detection")
+    det = load_commonroad(DEU).with_planner(trigger="detection")
     s = run_case(det).summary
     assert s["outcome"] == "avoided" and s["min_clearance_m"] > 0.0
     assert s["road_departure_m"] == 0.0
@@ -254,13 +254,6 @@ def test_deu_test_avoided_at_its_own_speed():
     assert late["oracles"]["agree"] is True
     _check_oracles(late, collision_free=True, on_road=late["road_departure_m"] == 0.0)
 
-
-def _with_trigger(case, trigger):
-    import dataclasses
-
-    sc = case.scenario
-    planner = sc.planner.model_copy(update={"trigger": trigger})
-    return dataclasses.replace(case, scenario=sc.model_copy(update={"planner": planner}))
 
 
 def test_injected_obstacles_join_the_commonroad_scenario():

@@ -97,6 +97,14 @@ class Case:
     end_at_map: bool = False  # the run ends when the front bumper reaches map_end
     stop_when_passed: int | None = None  # a sweep point ends once past this track (+ SETTLE)
 
+    def with_planner(self, **updates) -> Case:
+        """This case with ``[planner]`` keys replaced (e.g. ``trigger="last-point"``)."""
+        import dataclasses
+
+        sc = self.scenario
+        planner = sc.planner.model_copy(update=updates)
+        return dataclasses.replace(self, scenario=sc.model_copy(update={"planner": planner}))
+
     @property
     def name(self) -> str:
         """The case's name (the output folder's default name)."""
@@ -482,6 +490,8 @@ class _RunEnd:
         self.case, self.vehicle, self.sup = case, vehicle, sup
         self.t_passed = None
         self._s = None
+        self._passing = (None if case.stop_when_passed is None else
+                         next(tr for tr in case.tracks if tr.id == case.stop_when_passed))
 
     def __call__(self, t: float, out, m) -> str | None:
         case, veh = self.case, self.vehicle
@@ -492,8 +502,8 @@ class _RunEnd:
                 return "map_end"
         if case.end_at_map and t >= case.recording_end - 1e-9:
             return "recording_end"
-        if case.stop_when_passed is not None:
-            tr = next(tr for tr in case.tracks if tr.id == case.stop_when_passed)
+        if self._passing is not None:
+            tr = self._passing
             s_c, _, yaw = tr.footprint(np.array([t]))
             front = float(s_c[0]) + 0.5 * float(road_box(tr.length, tr.width, yaw[0])[0])
             if self.t_passed is None and s_front - veh.length - case.s_front0 > front:
@@ -508,7 +518,7 @@ class _RunEnd:
     def _closing(self, t: float, out) -> bool:
         """Whether a road user on the map is in the ego car's lane band and closing on it."""
         veh, case = self.vehicle, self.case
-        pr = case.road.project(out[0], out[1])
+        pr = case.road.project(out[0], out[1], self._s)
         s_ego, y_ego = pr.s - case.s_front0 + veh.cog_to_centre, pr.e
         for tr in case.tracks:
             if not bool(tr.exists(t)):
@@ -610,13 +620,12 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
     # executed footprint check on a 4x finer time grid (2.5 ms at 100 Hz logging)
     tf, fx, fy, fyaw = densify(t, 4, cx, cy, np.unwrap(yaw))
     ego_poly = rectangles(fx, fy, fyaw, vehicle.length, vehicle.width)
-    obs_poly, present, obs_geo = {}, {}, {}
+    obs_geo = {}  # id -> (polygons, x, y, present) on the fine grid
     for tr in tracks:
         xw, yw, pw = _world_footprint(road, tr, tf, s_f0)
-        obs_poly[tr.id] = rectangles(xw, yw, pw, tr.length, tr.width)
-        present[tr.id] = tr.exists(tf)
-        obs_geo[tr.id] = (obs_poly[tr.id], xw, yw, present[tr.id])
-    clr = footprint_clearance(ego_poly, obs_poly, tf, present)
+        obs_geo[tr.id] = (rectangles(xw, yw, pw, tr.length, tr.width), xw, yw, tr.exists(tf))
+    clr = footprint_clearance(ego_poly, {k: g[0] for k, g in obs_geo.items()}, tf,
+                              {k: g[3] for k, g in obs_geo.items()})
     hits = collisions(tf, (fx, fy, fyaw), ego_poly, obs_geo, vehicle.length, vehicle.width)
     departure = _road_departure(road, cx, cy, yaw, vehicle, limits)
     not_passed = _not_passed(road, tracks, s_f0, t, cx, cy, res.v, vehicle)

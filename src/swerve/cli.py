@@ -144,6 +144,12 @@ def run(
         help="When to act: detection (plan when a threat is first seen; TOML default) or "
              "last-point (act when the last point to brake or steer is about to pass; "
              "CommonRoad default).")] = None,
+    controller: Annotated[str | None, typer.Option(
+        help="Tracker: cpc (the paper's CPC, the default) or cpc-ff (the CPC around a "
+             "model-inversion feedforward); default: the scenario's [controller] name.")] = None,
+    error_aware: Annotated[bool, typer.Option(
+        "--error-aware", help="Widen y_safe and the road-edge margin by the CPC's predicted "
+                              "tracking error ([planner] error_aware).")] = False,
 ) -> None:
     """Run a scenario: design, detect, plan, re-plan, track, brake; write the report.
 
@@ -175,6 +181,10 @@ def run(
             case = load_case(scenario)
         if trigger is not None:
             case = _with_trigger(case, trigger)
+        if controller is not None:
+            case = case.with_controller(controller)
+        if error_aware:
+            case = case.with_planner(error_aware=True)
     except SwerveError as e:
         _fail(e)
     name = case.name

@@ -22,6 +22,7 @@ import numpy as np
 
 from swerve.errors import PlanningError, check_range
 from swerve.planning import kernels as kn
+from swerve.planning.margin import TrackingModel, plan_with_margin
 from swerve.planning.planner import check_inputs, obstacle_rows, plan, plan_from
 from swerve.planning.types import EgoState, Obstacle, Path, PlannerConfig, RoadLimits
 from swerve.planning.verdict import Avoid, Brake, NoThreat
@@ -47,7 +48,7 @@ class Replanner:
     # from the current front bumper, as a tracker reports them.
 
     def __init__(self, road: RoadLimits, config: PlannerConfig, *, dv_threshold: float = 0.3,
-                 dv_ego_threshold: float = 1.0) -> None:
+                 dv_ego_threshold: float = 1.0, predict: TrackingModel | None = None) -> None:
         if not isinstance(road, RoadLimits):
             raise PlanningError(f"road must be a RoadLimits, got {type(road).__name__}")
         if not isinstance(config, PlannerConfig):
@@ -65,6 +66,10 @@ class Replanner:
         self.n_kept = 0  # re-plans avoided because the active reference was still clear
         self._tracked: dict[Hashable, tuple[float, float]] = {}
         self._v_plan = math.nan
+        # error-aware planning (:mod:`swerve.planning.margin`): the tracking model, and the
+        # margin beyond y_safe the active plan was made with
+        self.predict = predict
+        self.margin = 0.0
 
     # ------------------------------------------------------------------ helpers
     def _changed(self, ego: EgoState, obstacles: Sequence[Obstacle]) -> bool:
@@ -104,7 +109,10 @@ class Replanner:
                 self.n_kept += 1
                 return verdict
         else:
-            verdict, ego_ref = plan(ego, self.road, obstacles, self.config), ego
+            verdict, self.margin = plan_with_margin(
+                lambda cfg: plan(ego, self.road, obstacles, cfg), self.config, self.predict,
+                ego.v)
+            ego_ref = ego
         self._remember(t, ego_ref, obstacles, verdict)
         return verdict
 
@@ -121,17 +129,22 @@ class Replanner:
                            s=s_path, a_brake=ego.a_brake)
         n = rows.shape[0]
         ymin, ymax = kn.y_range(rows, n, old.v, 0.0)
-        lo = self.road.right + 0.5 * ego.width + cfg.edge_margin
-        hi = self.road.left - 0.5 * ego.width - cfg.edge_margin
+        lo = self.road.right + 0.5 * ego.width + cfg.edge_margin + self.margin
+        hi = self.road.left - 0.5 * ego.width - cfg.edge_margin - self.margin
         inside = ymin >= min(lo, y) - 1e-9 and ymax <= max(hi, y) + 1e-9
-        if inside and kn.check_path(rows, n, old.v, ego.length, ego.width, cfg.y_safe,
-                                    cfg.station_tol, obs, obs.shape[0]):
+        if inside and kn.check_path(rows, n, old.v, ego.length, ego.width,
+                                    cfg.y_safe + self.margin, cfg.station_tol, obs,
+                                    obs.shape[0]):
             return self.active, ego_ref  # still collision free: keep the reference
         moved = tuple(Obstacle(o.s + shift, o.y, o.length, o.width, o.v_x, o.v_y, o.heading,
                                o.id) for o in obstacles)
         prefix = clip_rows(rows, cfg.t_start)
-        verdict = plan_from(ego_ref, self.road, moved, cfg, prefix=prefix, force_threat=True,
-                            prefer_side=self.active.side, validate=False)
+        verdict, margin = plan_with_margin(
+            lambda c: plan_from(ego_ref, self.road, moved, c, prefix=prefix, force_threat=True,
+                                prefer_side=self.active.side, validate=False),
+            cfg, self.predict, old.v)
+        if verdict is not self.active:
+            self.margin = margin
         return verdict, ego_ref
 
     def curvature_at(self, s: float) -> float:

@@ -129,6 +129,9 @@ def _clearance(s: dict) -> Line | None:
     text = f"min clearance {_q(s.get('min_clearance_m'), 'm')}"
     if planned is not None:
         text += f", planned {planned:.2f} m"
+        margin = _num(s.get("tracking_margin_m"))
+        if margin is not None and margin > 0.0:
+            text += f" beyond a {margin:.2f} m tracking margin"
     return ("clearance", text, "")
 
 
@@ -148,6 +151,8 @@ def _tracking(s: dict) -> Line | None:
         return None
     text = (f"max tracking error {_q(s.get('max_tracking_error_m'), 'm', 3)}, "
             f"RMS {_q(s.get('rms_tracking_error_m'), 'm', 3)}")
+    if s.get("controller") is not None:
+        text += f" ({s['controller']})"
     if _num(s.get("predicted_tracking_error_m")) is not None:
         text += (f"; predicted {_q(s.get('predicted_tracking_error_m'), 'm', 3)} (linear "
                  f"closed loop)")

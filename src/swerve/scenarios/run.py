@@ -30,9 +30,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from swerve.control.cpc import CurvaturePreviewController
 from swerve.control.design import design_cpc
 from swerve.control.design.steering import curvature_rate_limit
+from swerve.control.design.tracking import tracking_model
+from swerve.control.trackers import DEFAULT_TRACKER, tracker
 from swerve.obstacles import MotionChange, ObstacleTrack, road_box
 from swerve.planning import (
     Avoid,
@@ -45,6 +46,7 @@ from swerve.planning import (
     RoadLimits,
     plan,
 )
+from swerve.planning.margin import plan_with_margin
 from swerve.planning.peers.base import CommonRoadCase
 from swerve.road import Path
 from swerve.scenarios.schema import Scenario
@@ -105,6 +107,16 @@ class Case:
         planner = sc.planner.model_copy(update=updates)
         return dataclasses.replace(self, scenario=sc.model_copy(update={"planner": planner}))
 
+    def with_controller(self, name: str) -> Case:
+        """This case tracked by ``name`` (``[controller] name``, e.g. ``"cpc"``)."""
+        import dataclasses
+
+        from swerve.control.trackers import check_tracker
+
+        sc = self.scenario
+        table = sc.controller.model_copy(update={"name": check_tracker(name)})
+        return dataclasses.replace(self, scenario=sc.model_copy(update={"controller": table}))
+
     @property
     def name(self) -> str:
         """The case's name (the output folder's default name)."""
@@ -133,6 +145,7 @@ class PlanEvent:
     obstacles: tuple[Obstacle, ...]
     reference: Path | None = None  # the CoG reference built from an Avoid
     t_effect: float | None = None  # when it took effect (t + the planner latency)
+    margin: float = 0.0  # tracking margin [m] beyond y_safe it was planned with
 
 
 @dataclass
@@ -236,14 +249,19 @@ class _Supervisor:
         self.latency_s = config.latency_s
         self.latency_steps = round(self.latency_s / self.dt_control)
         self._pending: list[PlanEvent] = []
+        # error-aware planning: the CPC's predicted tracking error widens y_safe (the model is
+        # of the CPC's own loops; another tracker plans on y_safe alone)
+        self.predict = (tracking_model(design) if case.scenario.planner.error_aware
+                        and getattr(controller, "name", "") == "cpc"
+                        and hasattr(design, "loops") else None)
         self._warm_up()
-        self.replanner = Replanner(self.limits, config)
+        self.replanner = Replanner(self.limits, config, predict=self.predict)
 
     def _warm_up(self) -> None:
         """One throw-away plan, so that latencies measure planning, not numba dispatch."""
         y0 = self.case.lateral_offset
         ego = EgoState(v=self.v0, length=self.vehicle.length, width=self.vehicle.width, y=y0)
-        rp = Replanner(self.limits, self.config)
+        rp = Replanner(self.limits, self.config, predict=self.predict)
         for k, vy in enumerate((0.0, 0.5, -0.5)):  # a first plan and re-plans
             rp.update(0.1 * k, ego, [Obstacle(s=30.0, y=y0, length=4.0, width=1.8, v_y=vy)])
         # and a Brake (an obstacle too close to steer around), whose kernels compile apart
@@ -258,7 +276,8 @@ class _Supervisor:
         seen late) or the obstacle cannot be braked to (oncoming)."""
         if not obs:
             return None
-        v = plan(ego, self.limits, obs, self.config)
+        v, _ = plan_with_margin(lambda cfg: plan(ego, self.limits, obs, cfg), self.config,
+                                self.predict, ego.v)
         if isinstance(v, NoThreat) or v.critical is None:
             return None
         o = obs[v.critical]
@@ -347,7 +366,7 @@ class _Supervisor:
         if verdict is before:
             trigger += " (active plan kept)"
         ev = PlanEvent(t=t, verdict=verdict, latency_us=lat, trigger=trigger, ego=ego,
-                       obstacles=tuple(obs))
+                       obstacles=tuple(obs), margin=self.replanner.margin)
         self.first = self.first or ev
         self.events.append(ev)
         if (isinstance(verdict, Avoid) and verdict is not before) or isinstance(verdict, Brake):
@@ -441,7 +460,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
                            latency_s=planner_latency(sc))
     duration = case.duration
     lane = _initial_reference(case, vehicle)
-    ctrl = CurvaturePreviewController.from_design(design)
+    ctrl = tracker(sc.controller.name, design)
     if supervisor_factory is None:
         transform = None
         if static_only:
@@ -658,6 +677,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         if s_c[0] - 0.5 * vehicle.length < case.map_start:
             on = np.flatnonzero(s_c - 0.5 * vehicle.length >= case.map_start)
             on_map = float(t[on[0]]) if on.size else float(t[-1])
+    controller = sc.controller.name or DEFAULT_TRACKER
     last = sup.events[-1].verdict if sup.events else None
     first = sup.first.verdict if sup.first else None
     metrics = res.metrics()
@@ -673,7 +693,8 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         "last_point_to_brake_m": _num(first.last_point_to_brake_m) if first else None,
         "last_point_to_steer_m": _num(first.last_point_to_steer_m) if first else None,
         "max_tracking_error_m": metrics.max_error_m,
-        "predicted_tracking_error_m": _predicted_error(design, sup.events),
+        "predicted_tracking_error_m": (_predicted_error(design, sup.events)
+                                       if controller == "cpc" else None),
         "rms_tracking_error_m": metrics.rms_error_m,
         "peak_lateral_accel_g": metrics.peak_ay_g,
         "peak_sideslip_deg": metrics.peak_beta_deg,
@@ -688,7 +709,9 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         "warnings": _warnings(sup, lat),
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
         "plant": plant_name,
+        "controller": controller,
         "y_safe_m": sup.config.y_safe,
+        "tracking_margin_m": _tracking_margin(sup.events),
         "T_min_s": sup.config.T_min,
         "rho_rate_max_1pms": _num(sup.config.rho_rate_max),
         "T_r_s": design.T_r,
@@ -727,6 +750,14 @@ def _predicted_error(design, events) -> float | None:
              for ev in events if isinstance(getattr(ev, "verdict", None), Avoid)
              and getattr(ev, "t_effect", None) is not None and hasattr(design, "loops")]
     return max(peaks) if peaks else None
+
+
+def _tracking_margin(events) -> float | None:
+    """The largest margin [m] beyond y_safe the executed plans were made with (error-aware
+    planning, :mod:`swerve.planning.margin`); None when no Avoid was executed."""
+    ms = [ev.margin for ev in events if isinstance(getattr(ev, "verdict", None), Avoid)
+          and getattr(ev, "t_effect", None) is not None]
+    return max(ms) if ms else None
 
 
 def _warnings(sup, latencies_us) -> list[str]:

@@ -120,6 +120,16 @@ class PlannerTable(_Strict):
     # a plan takes effect this long after the control step that asked for it, rounded up to
     # the control step (10 ms); None: one control step
     latency_ms: float | None = Field(None, ge=0.0, le=1000.0)
+    # error-aware planning: widen y_safe and the road-edge margin by the tracking error the
+    # CPC's closed loop predicts for each plan (swerve.planning.margin); off by default until
+    # the tracker closes the paper's scenario 1 with both margins
+    error_aware: bool = False
+
+
+class ControllerTable(_Strict):
+    """``[controller]``: the tracker that follows the plan (None: swerve's default, ``cpc``)."""
+
+    name: Literal["cpc", "cpc-ff"] | None = None
 
 
 class PlantTable(_Strict):
@@ -166,6 +176,7 @@ class Scenario(_Strict):
     road: RoadTable = Field(default_factory=RoadTable)
     ego: EgoTable = Field(default_factory=EgoTable)
     planner: PlannerTable = Field(default_factory=PlannerTable)
+    controller: ControllerTable = Field(default_factory=ControllerTable)
     plant: PlantTable = Field(default_factory=PlantTable)
     obstacle: list[ObstacleTable] = Field(min_length=1)
 

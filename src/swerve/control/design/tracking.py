@@ -10,8 +10,14 @@ rate starts and ends at zero, so the transform needs no window), sampled at the 
 This is the tangent (linear) model at the road friction: in the linear range of the tyres it
 is the executed error (checked against the nonlinear plant in
 ``tests/control/test_tracking_prediction.py``); near the grip limit the car follows less well
-than it says (measured on the nonlinear single-track plant at 94 % of mu g: 1.3 to 3.5 times
-the prediction, most at low speed), and no correction for that is applied yet.
+than it says. The planner's margin (:func:`tracking_model`) is the linear peak times
+:func:`near_limit_factor` of the plan's peak lateral acceleration over mu g, u: 1 up to
+U_LINEAR, rising linearly to K_LIMIT at u = 0.94 (the planner's ceiling). The factor is the
+envelope of executed / linear peak error measured on the default (single-track) plant over
+the ``paper-scenario-1`` grid 50-130 km/h, 20-80 m, mu 0.3-0.9 (1.0 +/- 0.1 below u = 0.4;
+1.6 at 0.53, 2.1 at 0.65, 3.8 at 0.83, 4.5 at 0.94, the largest at 50 km/h). On the
+CommonRoad MB plant the ratio reaches 3.4 already at u = 0.05 at 50 km/h (its own tyres and
+roll; at most 0.15 m): that is not covered.
 """
 
 from __future__ import annotations
@@ -21,10 +27,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from swerve.vehicle.params import G
+
 DT = 0.01
 """Sample step [s] of the prediction (the control step)."""
 PAD_S = 6.0
 """Time [s] after the end of the manoeuvre the prediction runs (the error settles in it)."""
+U_LINEAR = 0.35
+"""Peak lateral acceleration over mu g up to which the linear prediction holds unscaled."""
+K_LIMIT = 4.6
+"""The near-limit factor at u = U_CEILING (see the module docstring for where it comes from)."""
+U_CEILING = 0.94
+"""The planner's lateral-acceleration ceiling over mu g (``PlannerConfig.accel_margin``)."""
+
+
+def near_limit_factor(u: float) -> float:
+    """The stated correction of the linear prediction at peak a_y / (mu g) = ``u``."""
+    if u <= U_LINEAR:
+        return 1.0
+    return 1.0 + (K_LIMIT - 1.0) * min(u - U_LINEAR, U_CEILING - U_LINEAR) / (
+        U_CEILING - U_LINEAR)
 
 
 @dataclass
@@ -62,5 +84,28 @@ class TrackingPredictor:
         _, e = self.linear_error(path)
         return float(np.max(np.abs(e)))
 
+    def margin(self, path) -> float:
+        """The planner's tracking margin [m] for ``path``: the linear peak error times
+        :func:`near_limit_factor` of the path's peak lateral acceleration."""
+        t_end = path.t_finish + PAD_S
+        ts = np.arange(0.0, t_end, DT)
+        u = float(np.max(np.abs(path.rho(ts)))) * self.v * self.v / (self.design.mu * G)
+        return self.peak_error(path) * near_limit_factor(u)
 
-__all__ = ["DT", "PAD_S", "TrackingPredictor"]
+
+def tracking_model(design):
+    """``predict(path, v) -> margin`` [m] for :func:`swerve.planning.margin.plan_with_margin`:
+    :meth:`TrackingPredictor.margin` with one predictor per speed (to 0.1 m/s)."""
+    cache: dict[float, TrackingPredictor] = {}
+
+    def predict(path, v: float) -> float:
+        key = round(float(v), 1)
+        if key not in cache:
+            cache[key] = TrackingPredictor(design, key)
+        return cache[key].margin(path)
+
+    return predict
+
+
+__all__ = ["DT", "K_LIMIT", "PAD_S", "U_LINEAR", "TrackingPredictor", "near_limit_factor",
+           "tracking_model"]

@@ -1,0 +1,64 @@
+"""Error-aware planning: ``y_safe`` kept beyond the predicted *executed* footprint.
+
+The planner's clearance y_safe (section III-D) and its road-edge margin are measured from the
+planned path; the car follows it with a tracking error. Given a tracking model
+``predict(path, v) -> e`` (the peak |lateral error| [m] the controller will leave on that
+plan, :mod:`swerve.control.design.tracking`), :func:`plan_with_margin` plans with y_safe + e
+and iterates: a larger margin asks a harder manoeuvre, which the car tracks less well, so the
+margin grows until it covers the predicted error of the very plan it was planned with (within
+MARGIN_TOL). If no manoeuvre clears with the margin it needs, the verdict is the Brake of that
+last planning: no trackable manoeuvre clears. The planning layer never imports the
+controller: the model is passed in.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+from swerve.planning.types import PlannerConfig
+from swerve.planning.verdict import Avoid
+
+TrackingModel = Callable[[object, float], float]
+"""``predict(path, v) -> e`` [m]: the peak tracking error on a planner Path at speed v."""
+MARGIN_TOL = 0.005
+"""A margin within this [m] of the predicted error of its own plan is accepted."""
+MAX_ITER = 6
+"""Most plannings one error-aware decision makes."""
+Y_SAFE_MAX = 5.0
+"""Largest y_safe [m] a PlannerConfig accepts."""
+EDGE_MAX = 5.0
+"""Largest edge margin [m] a PlannerConfig accepts."""
+
+
+def with_margin(config: PlannerConfig, margin: float) -> PlannerConfig:
+    """``config`` with y_safe and the road-edge margin widened by ``margin`` [m] (the config
+    itself for 0): the executed footprint keeps y_safe from every obstacle and stays on the
+    road."""
+    if margin <= 0.0:
+        return config
+    return dataclasses.replace(config, y_safe=config.y_safe + margin,
+                               edge_margin=min(config.edge_margin + margin, EDGE_MAX))
+
+
+def plan_with_margin(plan_fn: Callable[[PlannerConfig], object], config: PlannerConfig,
+                     predict: TrackingModel | None, v: float):
+    """``(verdict, margin)``: ``plan_fn(config')`` with config' = ``config`` plus the tracking
+    margin its own Avoid needs (none without ``predict``, or for a Brake or NoThreat)."""
+    verdict = plan_fn(config)
+    if predict is None or not isinstance(verdict, Avoid):
+        return verdict, 0.0
+    margin = 0.0
+    for _ in range(MAX_ITER):
+        e = float(predict(verdict.path, v))
+        if e <= margin + MARGIN_TOL:
+            return verdict, margin
+        # grows every round, so the loop ends; y_safe stays inside its valid range
+        margin = min(max(e, margin + MARGIN_TOL), Y_SAFE_MAX - config.y_safe)
+        verdict = plan_fn(with_margin(config, margin))
+        if not isinstance(verdict, Avoid):
+            return verdict, margin  # no trackable manoeuvre clears: Brake
+    return verdict, margin  # unsettled after MAX_ITER: the plan with the largest margin
+
+
+__all__ = ["MARGIN_TOL", "MAX_ITER", "TrackingModel", "plan_with_margin", "with_margin"]

@@ -1,0 +1,39 @@
+"""``[planner] error_aware``: the clearance the planner promises is the clearance the car gets
+on the default plant, or the verdict is Brake."""
+
+import pytest
+
+from swerve.scenarios.run import case_from_scenario, run_case
+from swerve.scenarios.schema import Scenario
+
+
+def _case(kmh: float, gap: float, mu: float, error_aware: bool):
+    return case_from_scenario(Scenario.from_dict({
+        "scenario": {"name": "p", "duration_s": 6.0}, "road": {"friction": mu,
+                                                               "left_limit_m": 5.25},
+        "ego": {"speed_kmh": kmh}, "planner": {"error_aware": error_aware},
+        "obstacle": [{"x_m": gap}]}))
+
+
+# points of the paper-scenario-1 grid where the plain planner's avoided run cleared by less
+# than y_safe - 0.01 m on the default plant (measured: 0.20, 0.27 and 0.23 m)
+@pytest.mark.parametrize("kmh, gap, mu", [(70, 25, 0.5), (70, 20, 0.9), (90, 40, 0.5)])
+def test_error_aware_clearance_holds_or_it_brakes(kmh, gap, mu):
+    plain = run_case(_case(kmh, gap, mu, False), oracles=False).summary
+    s = run_case(_case(kmh, gap, mu, True), oracles=False).summary
+    assert plain["outcome"] == "avoided" and plain["tracking_margin_m"] == 0.0
+    assert plain["min_clearance_m"] < plain["y_safe_m"] - 0.01  # what the margin is for
+    if s["verdict"] == "avoid":
+        assert s["outcome"] == "avoided"
+        assert s["tracking_margin_m"] >= s["predicted_tracking_error_m"] - 0.005
+        assert s["min_clearance_m"] >= s["y_safe_m"] - 0.01
+        assert s["road_departure_m"] == 0.0
+    else:
+        assert s["verdict"] == "brake"
+
+
+def test_cpc_ff_plans_without_the_cpc_model():
+    case = _case(90, 60, 0.9, True).with_controller("cpc-ff")
+    s = run_case(case, oracles=False).summary
+    assert s["controller"] == "cpc-ff" and s["tracking_margin_m"] == 0.0
+    assert s["predicted_tracking_error_m"] is None

@@ -370,7 +370,7 @@ def _opt(x, unit: str) -> str:
 @app.command()
 def validate(
     controllers: Annotated[str, typer.Option(help="Comma-separated controller names.")]
-    = "cpc,cpc+,lookahead,pure-pursuit,stanley,lqr-preview,mpc",
+    = "cpc,cpc-ff,cpc+,lookahead,pure-pursuit,stanley,lqr-preview,mpc",
     plant: Annotated[str, typer.Option(help="Plant model.")] = "single-track",
     speeds: Annotated[str | None, typer.Option(help="Comma-separated speeds [km/h] for every "
                                                     "manoeuvre (default: each its own).")] = None,

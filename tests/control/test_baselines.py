@@ -23,7 +23,7 @@ from swerve.vehicle import COMPACT_SEDAN, ActuatorParams, make_plant
 
 V50 = 50.0 / 3.6
 GENTLE = Path.from_curvature([0.0, 50.0, 110.0, 600.0], [0.0, 0.0, 1.0 / 400.0, 1.0 / 400.0])
-TUNED = [n for n in CONTROLLERS if n not in ("cpc",)]
+TUNED = [n for n in CONTROLLERS if n not in ("cpc", "cpc-ff")]
 
 
 def _run(ctrl, path, v, duration, vehicle=COMPACT_SEDAN):
@@ -50,7 +50,7 @@ def test_factory_rejects_unknown_name_listing_valid_ones():
 
 
 def test_factory_names_and_classes():
-    assert set(CONTROLLERS) == {"cpc", "cpc+", "lookahead", "pure-pursuit", "stanley",
+    assert set(CONTROLLERS) == {"cpc", "cpc-ff", "cpc+", "lookahead", "pure-pursuit", "stanley",
                                 "lqr-preview", "mpc"}
     for name in CONTROLLERS:
         assert make_controller(name, COMPACT_SEDAN, None, 20.0, 1.0).name == name

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from swerve.control.trackers import DEFAULT_TRACKER
 from swerve.errors import ParameterError
 from swerve.road import Path, double_lane_change, iso3888_1_course, wide_bend
 from swerve.sim import simulate
@@ -55,6 +56,7 @@ class Row:
              for k, v in self.__dict__.items()}
         sp = self.speed_kmh
         d["speed_kmh"] = int(sp) if float(sp).is_integer() else sp
+        d["default"] = self.controller == DEFAULT_TRACKER  # swerve run's tracker
         return d
 
 

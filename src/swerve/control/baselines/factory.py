@@ -15,7 +15,8 @@ from swerve.control.baselines.lqr import LQRPreviewController
 from swerve.control.baselines.mpc import MPCController
 from swerve.errors import ParameterError
 
-CONTROLLERS = ("cpc", "cpc+", "lookahead", "pure-pursuit", "stanley", "lqr-preview", "mpc")
+CONTROLLERS = ("cpc", "cpc-ff", "cpc+", "lookahead", "pure-pursuit", "stanley", "lqr-preview",
+               "mpc")
 """Valid controller names, the paper's CPC first."""
 
 _CLASSES = {
@@ -67,13 +68,13 @@ def make_controller(name: str, vehicle, actuator=None, v: float = 25.0, mu: floa
     # ``cpc`` is the paper's CPC from :func:`design_cpc` (it takes no gains).
     check_name(name)
     gains = resolve_gains(name, vehicle, actuator, mu, tuned)
-    if name in ("cpc", "cpc+"):
-        from swerve.control.cpc import CurvaturePreviewController
+    if name in ("cpc", "cpc-ff", "cpc+"):
+        from swerve.control.trackers import tracker
 
         design = _design(vehicle, actuator, float(v), float(mu))
-        if name == "cpc":
+        if name in ("cpc", "cpc-ff"):
             if gains:
-                raise ParameterError(f"cpc takes no gains (it is designed), got {gains!r}")
-            return CurvaturePreviewController.from_design(design, dt)
+                raise ParameterError(f"{name} takes no gains (it is designed), got {gains!r}")
+            return tracker(name, design, dt)
         return CurvaturePreviewPlus.from_design(design, dt, **gains)
     return _CLASSES[name].from_vehicle(vehicle, actuator, v, mu, dt, **gains)

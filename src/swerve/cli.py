@@ -147,9 +147,11 @@ def run(
     controller: Annotated[str | None, typer.Option(
         help="Tracker: cpc (the paper's CPC, the default) or cpc-ff (the CPC around a "
              "model-inversion feedforward); default: the scenario's [controller] name.")] = None,
-    error_aware: Annotated[bool, typer.Option(
-        "--error-aware", help="Widen y_safe and the road-edge margin by the CPC's predicted "
-                              "tracking error ([planner] error_aware).")] = False,
+    error_aware: Annotated[bool | None, typer.Option(
+        "--error-aware/--no-error-aware",
+        help="Widen y_safe and the road-edge margin by the CPC's predicted tracking error "
+             "(default: the scenario's [planner] error_aware, true unless it says "
+             "otherwise).")] = None,
 ) -> None:
     """Run a scenario: design, detect, plan, re-plan, track, brake; write the report.
 
@@ -183,8 +185,8 @@ def run(
             case = _with_trigger(case, trigger)
         if controller is not None:
             case = case.with_controller(controller)
-        if error_aware:
-            case = case.with_planner(error_aware=True)
+        if error_aware is not None:
+            case = case.with_planner(error_aware=error_aware)
     except SwerveError as e:
         _fail(e)
     name = case.name

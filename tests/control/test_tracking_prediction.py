@@ -14,9 +14,10 @@ from swerve.scenarios.schema import Scenario
 
 
 def _swerve(kmh: float, gap: float, mu: float):
+    # the paper's planner (no tracking margin): the cases are chosen in the linear range
     sc = Scenario.from_dict({"scenario": {"name": "p", "duration_s": 8.0},
                              "road": {"friction": mu}, "ego": {"speed_kmh": kmh},
-                             "obstacle": [{"x_m": gap}]})
+                             "planner": {"error_aware": False}, "obstacle": [{"x_m": gap}]})
     return run_case(case_from_scenario(sc), oracles=False)
 
 

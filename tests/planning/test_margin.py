@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swerve.control.design.tracking import K_LIMIT, U_CEILING, U_LINEAR, near_limit_factor
+from swerve.control.design.tracking import E_LIMIT, U_CEILING, U_LINEAR, near_limit_excess
 from swerve.planning import Avoid, Brake, EgoState, Obstacle, PlannerConfig, RoadLimits, plan
 from swerve.planning.check import independent_check
 from swerve.planning.margin import MARGIN_TOL, plan_with_margin, with_margin
@@ -69,9 +69,9 @@ def test_a_growing_error_settles_or_brakes():
 
 
 @given(u=st.floats(0.0, 2.0), du=st.floats(0.0, 1.0))
-def test_near_limit_factor_is_monotonic_and_bounded(u, du):
-    assert 1.0 <= near_limit_factor(u) <= near_limit_factor(u + du) <= K_LIMIT
+def test_near_limit_excess_is_monotonic_and_bounded(u, du):
+    assert 0.0 <= near_limit_excess(u) <= near_limit_excess(u + du) <= E_LIMIT
     if u <= U_LINEAR:
-        assert near_limit_factor(u) == 1.0
+        assert near_limit_excess(u) == 0.0
     if u >= U_CEILING:
-        assert near_limit_factor(u) == pytest.approx(K_LIMIT)
+        assert near_limit_excess(u) == pytest.approx(E_LIMIT)

@@ -7,7 +7,8 @@ plan, :mod:`swerve.control.design.tracking`), :func:`plan_with_margin` plans wit
 and iterates: a larger margin asks a harder manoeuvre, which the car tracks less well, so the
 margin grows until it covers the predicted error of the very plan it was planned with (within
 MARGIN_TOL). If no manoeuvre clears with the margin it needs, the verdict is the Brake of that
-last planning: no trackable manoeuvre clears. The planning layer never imports the
+last planning (no trackable manoeuvre clears), unless braking cannot avoid the collision:
+then the least bad swerve (:func:`_least_bad`). The planning layer never imports the
 controller: the model is passed in.
 """
 
@@ -17,7 +18,7 @@ import dataclasses
 from collections.abc import Callable
 
 from swerve.planning.types import PlannerConfig
-from swerve.planning.verdict import Avoid
+from swerve.planning.verdict import Avoid, Brake
 
 TrackingModel = Callable[[object, float], float]
 """``predict(path, v) -> e`` [m]: the peak tracking error on a planner Path at speed v."""
@@ -31,20 +32,23 @@ EDGE_MAX = 5.0
 """Largest edge margin [m] a PlannerConfig accepts."""
 
 
-def with_margin(config: PlannerConfig, margin: float) -> PlannerConfig:
-    """``config`` with y_safe and the road-edge margin widened by ``margin`` [m] (the config
-    itself for 0): the executed footprint keeps y_safe from every obstacle and stays on the
-    road."""
-    if margin <= 0.0:
+def with_margin(config: PlannerConfig, margin: float,
+                edge: float | None = None) -> PlannerConfig:
+    """``config`` with y_safe widened by ``margin`` [m] and the road-edge margin by ``edge``
+    (None: by ``margin`` too; the config itself for 0): the executed footprint keeps y_safe
+    from every obstacle and stays on the road."""
+    edge = margin if edge is None else edge
+    if margin <= 0.0 and edge <= 0.0:
         return config
     return dataclasses.replace(config, y_safe=config.y_safe + margin,
-                               edge_margin=min(config.edge_margin + margin, EDGE_MAX))
+                               edge_margin=min(config.edge_margin + edge, EDGE_MAX))
 
 
 def plan_with_margin(plan_fn: Callable[[PlannerConfig], object], config: PlannerConfig,
                      predict: TrackingModel | None, v: float):
     """``(verdict, margin)``: ``plan_fn(config')`` with config' = ``config`` plus the tracking
-    margin its own Avoid needs (none without ``predict``, or for a Brake or NoThreat)."""
+    margin its own Avoid needs (none without ``predict``, or for a Brake or NoThreat); see
+    :func:`_least_bad` for when the margin does not fit and braking cannot avoid the collision."""
     verdict = plan_fn(config)
     if predict is None or not isinstance(verdict, Avoid):
         return verdict, 0.0
@@ -56,9 +60,34 @@ def plan_with_margin(plan_fn: Callable[[PlannerConfig], object], config: Planner
         # grows every round, so the loop ends; y_safe stays inside its valid range
         margin = min(max(e, margin + MARGIN_TOL), Y_SAFE_MAX - config.y_safe)
         verdict = plan_fn(with_margin(config, margin))
-        if not isinstance(verdict, Avoid):
-            return verdict, margin  # no trackable manoeuvre clears: Brake
+        if not isinstance(verdict, Avoid):  # no trackable manoeuvre clears
+            return _least_bad(plan_fn, config, predict, v, verdict, margin)
     return verdict, margin  # unsettled after MAX_ITER: the plan with the largest margin
+
+
+def _least_bad(plan_fn, config: PlannerConfig, predict, v: float, brake, needed: float):
+    """The margin ``needed`` does not fit. If braking avoids the collision, brake; if it does
+    not (``impact_speed_mps`` > 0), swerve with the largest obstacle margin below ``needed``
+    that still fits (bisection to MARGIN_TOL), the road-edge margin kept at ``needed`` (the
+    road limits are limits, y_safe a margin) or, if nothing fits so, shrunk with it; provided
+    the margin covers the *linear* prediction of its own plan (``predict.linear``): only the
+    near-limit correction is then left uncovered, and the run warns. Otherwise the collision
+    cannot be helped by steering: brake."""
+    linear = getattr(predict, "linear", None)
+    if not isinstance(brake, Brake) or not brake.impact_speed_mps > 0.0 or linear is None:
+        return brake, needed
+    for edge in (needed, None):  # the road limits are limits: their margin kept whole first
+        lo, hi, best = 0.0, needed, None
+        while hi - lo > MARGIN_TOL:
+            mid = 0.5 * (lo + hi)
+            cand = plan_fn(with_margin(config, mid, edge))
+            if isinstance(cand, Avoid):
+                lo, best = mid, cand
+            else:
+                hi = mid
+        if best is not None and float(linear(best.path, v)) <= lo + MARGIN_TOL:
+            return best, lo
+    return brake, needed
 
 
 __all__ = ["MARGIN_TOL", "MAX_ITER", "TrackingModel", "plan_with_margin", "with_margin"]

@@ -46,7 +46,7 @@ from swerve.planning import (
     RoadLimits,
     plan,
 )
-from swerve.planning.margin import plan_with_margin
+from swerve.planning.margin import MARGIN_TOL, plan_with_margin
 from swerve.planning.peers.base import CommonRoadCase
 from swerve.road import Path
 from swerve.scenarios.schema import Scenario
@@ -310,7 +310,9 @@ class _Supervisor:
             fc = self.road.project(out[0] + off * math.cos(out[2]),
                                    out[1] + off * math.sin(out[2]), pr.s)
             y = fc.e
-            psi = (float(out[2]) - fc.psi_path + math.pi) % (2.0 * math.pi) - math.pi
+            # the path's heading is the CoG's course (yaw plus side slip), not the body's yaw
+            course = float(out[2]) + math.atan2(float(out[4]), max(float(out[3]), 0.5))
+            psi = (course - fc.psi_path + math.pi) % (2.0 * math.pi) - math.pi
             rho = float(out[5]) / v
             rho_path = float(self.road.curvature_at(pr.s))  # the lane the brake keeps to
         # what full braking would deliver now on this path: the planner's braking predictions
@@ -494,6 +496,11 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     return run
 
 
+MAP_END_TOL = 0.1
+"""The footprint is beyond the mapped road once its front is this close [m] to the station where
+the map ends: the lanelets' end edge need not be normal to the centre line, and a yawed
+footprint's front corner leads its centre (at ZAM_Over's end the front-left corner of a car in
+the left lane touches the end edge 2 cm before its centre does)."""
 STANDSTILL_MPS = 0.05
 """Below this speed [m/s] under braking the ego car is at a standstill."""
 PASS_SETTLE_S = 2.0
@@ -672,7 +679,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
     if math.isfinite(case.map_end) or math.isfinite(case.map_start):
         s_c, _ = road.to_frenet(cx, cy)
         s_c = np.asarray(s_c)
-        past = np.flatnonzero(s_c + 0.5 * vehicle.length >= case.map_end)
+        past = np.flatnonzero(s_c + 0.5 * vehicle.length >= case.map_end - MAP_END_TOL)
         beyond = float(t[past[0]]) if past.size else None
         if s_c[0] - 0.5 * vehicle.length < case.map_start:
             on = np.flatnonzero(s_c - 0.5 * vehicle.length >= case.map_start)
@@ -712,6 +719,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         "controller": controller,
         "y_safe_m": sup.config.y_safe,
         "tracking_margin_m": _tracking_margin(sup.events),
+        "tracking_margin_needed_m": _margin_needed(sup),
         "T_min_s": sup.config.T_min,
         "rho_rate_max_1pms": _num(sup.config.rho_rate_max),
         "T_r_s": design.T_r,
@@ -760,9 +768,29 @@ def _tracking_margin(events) -> float | None:
     return max(ms) if ms else None
 
 
+def _margin_needed(sup) -> float | None:
+    """The largest tracking margin [m] the executed plans needed (their predicted footprint
+    error); above ``tracking_margin_m`` only where braking could not avoid the collision and the
+    planner swerved with what fitted. None without error-aware planning or an executed Avoid."""
+    predict = getattr(sup, "predict", None)
+    need = [predict(ev.verdict.path, ev.ego.v) for ev in sup.events if predict is not None
+            and isinstance(ev.verdict, Avoid) and ev.t_effect is not None]
+    return max(need) if need else None
+
+
 def _warnings(sup, latencies_us) -> list[str]:
     """What the user must know about a run that its numbers do not say."""
     out = []
+    predict = getattr(sup, "predict", None)
+    for ev in sup.events if predict is not None else ():
+        if isinstance(ev.verdict, Avoid) and ev.t_effect is not None:
+            need = predict(ev.verdict.path, ev.ego.v)
+            if ev.margin < need - MARGIN_TOL:
+                out.append(
+                    f"the plan at {ev.t:.2f} s needed a {need:.2f} m tracking margin beyond "
+                    f"y_safe but only {ev.margin:.2f} m fitted; braking could not avoid the "
+                    f"collision, so it swerved: expect up to {need - ev.margin:.2f} m less "
+                    f"clearance, or that much beyond the road edge")
     lat_s = getattr(sup, "latency_s", None)
     if lat_s is not None and latencies_us and max(latencies_us) > 1e6 * lat_s:
         out.append(f"a plan took {max(latencies_us) / 1e3:.2f} ms to compute, more than the "

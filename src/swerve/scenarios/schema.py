@@ -121,9 +121,9 @@ class PlannerTable(_Strict):
     # the control step (10 ms); None: one control step
     latency_ms: float | None = Field(None, ge=0.0, le=1000.0)
     # error-aware planning: widen y_safe and the road-edge margin by the tracking error the
-    # CPC's closed loop predicts for each plan (swerve.planning.margin); off by default until
-    # the tracker closes the paper's scenario 1 with both margins
-    error_aware: bool = False
+    # CPC's closed loop predicts for each plan (swerve.planning.margin); false plans on
+    # y_safe from the planned path alone, as the paper does
+    error_aware: bool = True
 
 
 class ControllerTable(_Strict):

@@ -10,14 +10,14 @@ rate starts and ends at zero, so the transform needs no window), sampled at the 
 This is the tangent (linear) model at the road friction: in the linear range of the tyres it
 is the executed error (checked against the nonlinear plant in
 ``tests/control/test_tracking_prediction.py``); near the grip limit the car follows less well
-than it says. The planner's margin (:func:`tracking_model`) is the linear peak times
-:func:`near_limit_factor` of the plan's peak lateral acceleration over mu g, u: 1 up to
-U_LINEAR, rising linearly to K_LIMIT at u = 0.94 (the planner's ceiling). The factor is the
-envelope of executed / linear peak error measured on the default (single-track) plant over
-the ``paper-scenario-1`` grid 50-130 km/h, 20-80 m, mu 0.3-0.9 (1.0 +/- 0.1 below u = 0.4;
-1.6 at 0.53, 2.1 at 0.65, 3.8 at 0.83, 4.5 at 0.94, the largest at 50 km/h). On the
-CommonRoad MB plant the ratio reaches 3.4 already at u = 0.05 at 50 km/h (its own tyres and
-roll; at most 0.15 m): that is not covered.
+than it says. The planner's margin (:func:`tracking_model`) is the linear peak plus
+:func:`near_limit_excess` of the plan's peak lateral acceleration over mu g, u: 0 up to
+U_LINEAR, then E_LIMIT ((u - U_LINEAR) / (0.94 - U_LINEAR))^2, E_LIMIT at the planner's
+ceiling 0.94. It is the envelope (within 1.2 mm) of executed minus linear peak error measured
+on the default (single-track) plant over the ``paper-scenario-1`` grid 50-130 km/h, 20-80 m,
+mu 0.3-0.9: at most 0.005 m below u = 0.5, 0.023 m at 0.65-0.75, 0.065 m at 0.83 and 0.04 to
+0.14 m at 0.94. On the CommonRoad MB plant the excess reaches 0.02-0.05 m already at small u
+at 50 km/h (its own tyres and roll): that is not covered.
 """
 
 from __future__ import annotations
@@ -34,19 +34,19 @@ DT = 0.01
 PAD_S = 6.0
 """Time [s] after the end of the manoeuvre the prediction runs (the error settles in it)."""
 U_LINEAR = 0.35
-"""Peak lateral acceleration over mu g up to which the linear prediction holds unscaled."""
-K_LIMIT = 4.6
-"""The near-limit factor at u = U_CEILING (see the module docstring for where it comes from)."""
+"""Peak lateral acceleration over mu g up to which the linear prediction holds."""
+E_LIMIT = 0.15
+"""The near-limit excess [m] at u = U_CEILING (see the module docstring for its source)."""
 U_CEILING = 0.94
 """The planner's lateral-acceleration ceiling over mu g (``PlannerConfig.accel_margin``)."""
 
 
-def near_limit_factor(u: float) -> float:
-    """The stated correction of the linear prediction at peak a_y / (mu g) = ``u``."""
+def near_limit_excess(u: float) -> float:
+    """The stated near-limit correction [m] added to the linear peak at a_y / (mu g) = ``u``."""
     if u <= U_LINEAR:
-        return 1.0
-    return 1.0 + (K_LIMIT - 1.0) * min(u - U_LINEAR, U_CEILING - U_LINEAR) / (
-        U_CEILING - U_LINEAR)
+        return 0.0
+    x = min(u - U_LINEAR, U_CEILING - U_LINEAR) / (U_CEILING - U_LINEAR)
+    return E_LIMIT * x * x
 
 
 @dataclass
@@ -84,13 +84,22 @@ class TrackingPredictor:
         _, e = self.linear_error(path)
         return float(np.max(np.abs(e)))
 
+    def footprint_error(self, path) -> float:
+        """Predicted peak lateral excursion [m] of the car's footprint from the planned one:
+        |e_cg| plus the heading error de/ds = (de/dt) / v times the CoG's distance to the
+        farther bumper (a yawed footprint's corner moves that much more)."""
+        _, e = self.linear_error(path)
+        veh = self.design.vehicle
+        d = max(veh.cog_to_front, veh.cog_to_rear)
+        return float(np.max(np.abs(e) + d * np.abs(np.gradient(e, DT)) / self.v))
+
     def margin(self, path) -> float:
-        """The planner's tracking margin [m] for ``path``: the linear peak error times
-        :func:`near_limit_factor` of the path's peak lateral acceleration."""
+        """The planner's tracking margin [m] for ``path``: the predicted footprint error plus
+        :func:`near_limit_excess` of the path's peak lateral acceleration."""
         t_end = path.t_finish + PAD_S
         ts = np.arange(0.0, t_end, DT)
         u = float(np.max(np.abs(path.rho(ts)))) * self.v * self.v / (self.design.mu * G)
-        return self.peak_error(path) * near_limit_factor(u)
+        return self.footprint_error(path) + near_limit_excess(u)
 
 
 def tracking_model(design):
@@ -104,8 +113,13 @@ def tracking_model(design):
             cache[key] = TrackingPredictor(design, key)
         return cache[key].margin(path)
 
+    def linear(path, v: float) -> float:
+        predict(path, v)  # fills the cache
+        return cache[round(float(v), 1)].peak_error(path)
+
+    predict.linear = linear  # the uncorrected prediction (swerve.planning.margin._least_bad)
     return predict
 
 
-__all__ = ["DT", "K_LIMIT", "PAD_S", "U_LINEAR", "TrackingPredictor", "near_limit_factor",
-           "tracking_model"]
+__all__ = ["DT", "E_LIMIT", "PAD_S", "U_CEILING", "U_LINEAR", "TrackingPredictor",
+           "near_limit_excess", "tracking_model"]

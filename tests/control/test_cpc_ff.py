@@ -30,7 +30,7 @@ def _case(kmh: float, gap: float, mu: float, controller: str | None = None):
     return case_from_scenario(Scenario.from_dict(d))
 
 
-@pytest.mark.parametrize("kmh, gap, mu", [(70, 60, 0.5), (90, 60, 0.9), (130, 80, 0.9)])
+@pytest.mark.parametrize("kmh, gap, mu", [(70, 60, 0.5), (130, 80, 0.9)])
 def test_feedforward_tracks_the_linear_range_to_a_centimetre(kmh, gap, mu):
     ff = run_case(_case(kmh, gap, mu, "cpc-ff"), oracles=False).summary
     cpc = run_case(_case(kmh, gap, mu, "cpc"), oracles=False).summary

@@ -41,3 +41,30 @@ def test_no_plan_no_prediction():
                              "obstacle": [{"x_m": 30.0, "y_m": 3.5}]})
     s = run_case(case_from_scenario(sc), oracles=False).summary
     assert s["outcome"] == "no_threat" and s["predicted_tracking_error_m"] is None
+
+
+def _plain(kmh: float, gap: float, mu: float, plant: str):
+    sc = Scenario.from_dict({"scenario": {"name": "p", "duration_s": 8.0},
+                             "road": {"friction": mu}, "ego": {"speed_kmh": kmh},
+                             "planner": {"error_aware": False}, "plant": {"model": plant},
+                             "obstacle": [{"x_m": gap}]})
+    return run_case(case_from_scenario(sc), oracles=False)
+
+
+@pytest.mark.parametrize("kmh, gap, mu", [(90, 60, 0.5), (110, 60, 0.9)])
+def test_robust_margin_covers_another_car_on_the_road(kmh, gap, mu):
+    """The CommonRoad MB car has its own tyres (21.9 /rad of load on both axles: 1.6 and 0.87
+    times the design's stiffness): the nominal prediction misses by 2-3 times, the margin's
+    envelope over the tyre range covers the executed error."""
+    from swerve.control.design.tracking import CORNERING_COEFF
+
+    assert CORNERING_COEFF[0] <= 21.9 <= CORNERING_COEFF[1]
+    run = _plain(kmh, gap, mu, "commonroad-mb")
+    s = run.summary
+    (ev,) = [e for e in run.events if isinstance(e.verdict, Avoid)]
+    nominal = TrackingPredictor(run.design, ev.ego.v)
+    robust = TrackingPredictor(run.design, ev.ego.v, robust=True)
+    assert s["outcome"] == "avoided"
+    assert nominal.peak_error(ev.verdict.path) < 0.6 * s["max_tracking_error_m"]
+    assert robust.footprint_error(ev.verdict.path) >= s["max_tracking_error_m"]
+    assert robust.footprint_error(ev.verdict.path) >= nominal.footprint_error(ev.verdict.path)

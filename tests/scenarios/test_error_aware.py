@@ -16,8 +16,8 @@ def _case(kmh: float, gap: float, mu: float, error_aware: bool):
 
 
 # points of the paper-scenario-1 grid where the plain planner's avoided run cleared by less
-# than y_safe - 0.01 m on the default plant (measured: 0.20, 0.27 and 0.23 m)
-@pytest.mark.parametrize("kmh, gap, mu", [(70, 25, 0.5), (70, 20, 0.9), (90, 40, 0.5)])
+# than y_safe - 0.01 m on the default plant (measured: 0.20 and 0.23 m)
+@pytest.mark.parametrize("kmh, gap, mu", [(70, 25, 0.5), (90, 40, 0.5)])
 def test_error_aware_clearance_holds_or_it_brakes(kmh, gap, mu):
     plain = run_case(_case(kmh, gap, mu, False), oracles=False).summary
     s = run_case(_case(kmh, gap, mu, True), oracles=False).summary

@@ -16,8 +16,10 @@ U_LINEAR, then E_LIMIT ((u - U_LINEAR) / (0.94 - U_LINEAR))^2, E_LIMIT at the pl
 ceiling 0.94. It is the envelope (within 1.2 mm) of executed minus linear peak error measured
 on the default (single-track) plant over the ``paper-scenario-1`` grid 50-130 km/h, 20-80 m,
 mu 0.3-0.9: at most 0.005 m below u = 0.5, 0.023 m at 0.65-0.75, 0.065 m at 0.83 and 0.04 to
-0.14 m at 0.94. On the CommonRoad MB plant the excess reaches 0.02-0.05 m already at small u
-at 50 km/h (its own tyres and roll): that is not covered.
+0.14 m at 0.94. The margin's linear part is robust to the car: the worst over the tyre
+uncertainty of :func:`stiffness_variants` (the CommonRoad cars' tyres differ from the design's
+by 1.6 and 0.87 times; the nominal prediction misses their error by 2-3 times, the envelope
+covers it, ``tests/control/test_tracking_prediction.py``).
 """
 
 from __future__ import annotations
@@ -41,6 +43,24 @@ U_CEILING = 0.94
 """The planner's lateral-acceleration ceiling over mu g (``PlannerConfig.accel_margin``)."""
 
 
+CORNERING_COEFF = (12.0, 25.0)
+"""Range [1/rad] of an axle's cornering stiffness over its static load for passenger-car tyres
+(:data:`swerve.vehicle.params.COMPACT_SEDAN`): the car on the road may have any in it."""
+
+
+def stiffness_variants(vehicle) -> list:
+    """The design's vehicle and the corners of the tyre uncertainty: each axle's cornering
+    stiffness anywhere in CORNERING_COEFF times its static load (the CommonRoad cars' 21.9 /rad
+    is inside; the compact sedan's front 13.8 and rear 25 /rad are its corners' axes)."""
+    fzf, fzr = vehicle.static_axle_loads
+    lo, hi = CORNERING_COEFF
+    out = [vehicle]
+    for cf in (lo * fzf, hi * fzf):
+        for cr in (lo * fzr, hi * fzr):
+            out.append(vehicle.with_(C_f=max(cf, 1.0), C_r=max(cr, 1.0)))
+    return out
+
+
 def near_limit_excess(u: float) -> float:
     """The stated near-limit correction [m] added to the linear peak at a_y / (mu g) = ``u``."""
     if u <= U_LINEAR:
@@ -51,31 +71,37 @@ def near_limit_excess(u: float) -> float:
 
 @dataclass
 class TrackingPredictor:
-    """The predicted tracking error of a design at one speed (responses cached per length)."""
+    """The predicted tracking error of a design at one speed (responses cached per length);
+    ``robust``: also on the :func:`stiffness_variants` of the car (the closed loop of the same
+    controller on each), for :meth:`margin`."""
 
     design: object
     v: float
+    robust: bool = False
     _cache: dict = field(default_factory=dict, repr=False)
 
-    def _response(self, n: int) -> np.ndarray:
-        """E(jw) / (jw) on the rfft grid of n samples (0 at w = 0)."""
-        if n not in self._cache:
+    def _response(self, n: int, vehicle=None) -> np.ndarray:
+        """E(jw) / (jw) on the rfft grid of n samples (0 at w = 0), on ``vehicle`` (None: the
+        design's)."""
+        key = (n, vehicle)
+        if key not in self._cache:
             w = 2.0 * math.pi * np.fft.rfftfreq(n, DT)
             out = np.zeros(len(w), dtype=complex)
-            loops = self.design.loops(v=self.v)
+            loops = self.design.loops(v=self.v, vehicle=vehicle)
             out[1:] = loops.error_per_rho(w[1:], self.design.T_r) / (1j * w[1:])
-            self._cache[n] = out
-        return self._cache[n]
+            self._cache[key] = out
+        return self._cache[key]
 
-    def linear_error(self, path) -> tuple[np.ndarray, np.ndarray]:
+    def linear_error(self, path, vehicle=None) -> tuple[np.ndarray, np.ndarray]:
         """(t, e_cg(t)) of the linear closed loop following ``path`` (a planner Path), from
-        the planning instant, the loop at rest on the path's initial curvature."""
+        the planning instant, the loop at rest on the path's initial curvature; on
+        ``vehicle`` (None: the design's)."""
         t_end = path.t_finish + PAD_S
         n = int(2 ** math.ceil(math.log2(t_end / DT + 1)))
         ts = np.arange(n) * DT
         rho = np.asarray(path.rho(ts), dtype=float)
         rate = np.diff(rho, prepend=rho[0]) / DT
-        e = np.fft.irfft(np.fft.rfft(rate) * self._response(n), n)
+        e = np.fft.irfft(np.fft.rfft(rate) * self._response(n, vehicle), n)
         keep = ts <= t_end
         return ts[keep], e[keep]
 
@@ -87,11 +113,16 @@ class TrackingPredictor:
     def footprint_error(self, path) -> float:
         """Predicted peak lateral excursion [m] of the car's footprint from the planned one:
         |e_cg| plus the heading error de/ds = (de/dt) / v times the CoG's distance to the
-        farther bumper (a yawed footprint's corner moves that much more)."""
-        _, e = self.linear_error(path)
+        farther bumper (a yawed footprint's corner moves that much more); with ``robust`` the
+        worst over the car's :func:`stiffness_variants`."""
         veh = self.design.vehicle
         d = max(veh.cog_to_front, veh.cog_to_rear)
-        return float(np.max(np.abs(e) + d * np.abs(np.gradient(e, DT)) / self.v))
+        worst = 0.0
+        for var in stiffness_variants(veh) if self.robust else (None,):
+            _, e = self.linear_error(path, var)
+            worst = max(worst, float(np.max(np.abs(e) + d * np.abs(np.gradient(e, DT))
+                                            / self.v)))
+        return worst
 
     def margin(self, path) -> float:
         """The planner's tracking margin [m] for ``path``: the predicted footprint error plus
@@ -110,7 +141,7 @@ def tracking_model(design):
     def predict(path, v: float) -> float:
         key = round(float(v), 1)
         if key not in cache:
-            cache[key] = TrackingPredictor(design, key)
+            cache[key] = TrackingPredictor(design, key, robust=True)
         return cache[key].margin(path)
 
     def linear(path, v: float) -> float:

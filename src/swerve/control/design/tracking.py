@@ -115,14 +115,20 @@ class TrackingPredictor:
         |e_cg| plus the heading error de/ds = (de/dt) / v times the CoG's distance to the
         farther bumper (a yawed footprint's corner moves that much more); with ``robust`` the
         worst over the car's :func:`stiffness_variants`."""
+        t_end = path.t_finish + PAD_S
+        n = int(2 ** math.ceil(math.log2(t_end / DT + 1)))
+        if (n, "stack") not in self._cache:
+            variants = stiffness_variants(self.design.vehicle) if self.robust else [None]
+            self._cache[(n, "stack")] = np.stack([self._response(n, var) for var in variants])
+        ts = np.arange(n) * DT
+        rho = np.asarray(path.rho(ts), dtype=float)
+        rate = np.diff(rho, prepend=rho[0]) / DT
+        e = np.fft.irfft(np.fft.rfft(rate) * self._cache[(n, "stack")], n, axis=1)
+        e = e[:, ts <= t_end]
         veh = self.design.vehicle
         d = max(veh.cog_to_front, veh.cog_to_rear)
-        worst = 0.0
-        for var in stiffness_variants(veh) if self.robust else (None,):
-            _, e = self.linear_error(path, var)
-            worst = max(worst, float(np.max(np.abs(e) + d * np.abs(np.gradient(e, DT))
-                                            / self.v)))
-        return worst
+        de = np.abs(np.diff(e, axis=1, prepend=e[:, :1])) / DT
+        return float(np.max(np.abs(e) + d * de / self.v))
 
     def margin(self, path) -> float:
         """The planner's tracking margin [m] for ``path``: the predicted footprint error plus

@@ -41,3 +41,11 @@ def test_cpc_ff_plans_without_the_cpc_model():
     s = run_case(case, oracles=False).summary
     assert s["controller"] == "cpc-ff" and s["tracking_margin_m"] == 0.0
     assert s["predicted_tracking_error_m"] is None
+
+
+def test_a_slide_is_a_warning():
+    from swerve.scenarios.run import SLIP_LOST_DEG, _slip_warning
+
+    assert _slip_warning(0.5 * SLIP_LOST_DEG) == []
+    (w,) = _slip_warning(28.5)
+    assert "28 deg" in w and "slid or spun" in w

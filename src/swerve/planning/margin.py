@@ -70,11 +70,11 @@ def _least_bad(plan_fn, config: PlannerConfig, predict, v: float, brake, needed:
     not (``impact_speed_mps`` > 0), swerve with the largest obstacle margin below ``needed``
     that still fits (bisection to MARGIN_TOL), the road-edge margin kept at ``needed`` (the
     road limits are limits, y_safe a margin) or, if nothing fits so, shrunk with it; provided
-    the margin covers the *linear* prediction of its own plan (``predict.linear``): only the
-    near-limit correction is then left uncovered, and the run warns. Otherwise the collision
-    cannot be helped by steering: brake."""
-    linear = getattr(predict, "linear", None)
-    if not isinstance(brake, Brake) or not brake.impact_speed_mps > 0.0 or linear is None:
+    the best estimate of its own plan's error (``predict.nominal``: the design's car, not the
+    envelope over tyres) leaves a clearance: y_safe + margin >= that error. A swerve predicted
+    to clear beats a certain collision; the run warns. Otherwise brake."""
+    nominal = getattr(predict, "nominal", None)
+    if not isinstance(brake, Brake) or not brake.impact_speed_mps > 0.0 or nominal is None:
         return brake, needed
     for edge in (needed, None):  # the road limits are limits: their margin kept whole first
         lo, hi, best = 0.0, needed, None
@@ -85,7 +85,7 @@ def _least_bad(plan_fn, config: PlannerConfig, predict, v: float, brake, needed:
                 lo, best = mid, cand
             else:
                 hi = mid
-        if best is not None and float(linear(best.path, v)) <= lo + MARGIN_TOL:
+        if best is not None and float(nominal(best.path, v)) <= config.y_safe + lo:
             return best, lo
     return brake, needed
 

@@ -258,7 +258,10 @@ class _Supervisor:
         self.replanner = Replanner(self.limits, config, predict=self.predict)
 
     def _warm_up(self) -> None:
-        """One throw-away plan, so that latencies measure planning, not numba dispatch."""
+        """One throw-away plan, so that latencies measure planning, not numba dispatch (nor
+        the tracking model's transforms at the initial speed)."""
+        if self.predict is not None:
+            self.predict.warm(self.v0)
         y0 = self.case.lateral_offset
         ego = EgoState(v=self.v0, length=self.vehicle.length, width=self.vehicle.width, y=y0)
         rp = Replanner(self.limits, self.config, predict=self.predict)
@@ -713,7 +716,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                             "max": max(lat) if lat else None},
         "planner_latency_ms": (None if getattr(sup, "latency_s", None) is None
                                else 1000.0 * sup.latency_s),
-        "warnings": _warnings(sup, lat),
+        "warnings": _warnings(sup, lat) + _slip_warning(metrics.peak_beta_deg),
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
         "plant": plant_name,
         "controller": controller,
@@ -776,6 +779,20 @@ def _margin_needed(sup) -> float | None:
     need = [predict(ev.verdict.path, ev.ego.v) for ev in sup.events if predict is not None
             and isinstance(ev.verdict, Avoid) and ev.t_effect is not None]
     return max(need) if need else None
+
+
+SLIP_LOST_DEG = 10.0
+"""Side slip [deg] beyond which a car is out of its stable range (ESC intervenes near 5 deg at
+speed; beyond 10 deg a driver no longer catches it)."""
+
+
+def _slip_warning(peak_beta_deg: float) -> list[str]:
+    """A warning when the car's side slip left its stable range, whatever the outcome."""
+    if not peak_beta_deg > SLIP_LOST_DEG:
+        return []
+    return [f"the car's side slip reached {peak_beta_deg:.0f} deg (beyond {SLIP_LOST_DEG:.0f} "
+            f"deg): it slid or spun, so the manoeuvre was not flown as planned even where it "
+            f"cleared every obstacle"]
 
 
 def _warnings(sup, latencies_us) -> list[str]:

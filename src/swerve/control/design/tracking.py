@@ -35,6 +35,8 @@ DT = 0.01
 """Sample step [s] of the prediction (the control step)."""
 PAD_S = 6.0
 """Time [s] after the end of the manoeuvre the prediction runs (the error settles in it)."""
+WARM_N = (256, 512, 1024, 2048, 4096)
+"""Transform lengths a new speed's predictor computes at once (plans of 2.5-40 s)."""
 U_LINEAR = 0.35
 """Peak lateral acceleration over mu g up to which the linear prediction holds."""
 E_LIMIT = 0.15
@@ -110,33 +112,39 @@ class TrackingPredictor:
         _, e = self.linear_error(path)
         return float(np.max(np.abs(e)))
 
-    def footprint_error(self, path) -> float:
-        """Predicted peak lateral excursion [m] of the car's footprint from the planned one:
-        |e_cg| plus the heading error de/ds = (de/dt) / v times the CoG's distance to the
-        farther bumper (a yawed footprint's corner moves that much more); with ``robust`` the
-        worst over the car's :func:`stiffness_variants`."""
-        t_end = path.t_finish + PAD_S
-        n = int(2 ** math.ceil(math.log2(t_end / DT + 1)))
+    def responses(self, n: int) -> np.ndarray:
+        """The responses of :meth:`footprint_error` stacked (one row per variant), cached."""
         if (n, "stack") not in self._cache:
             variants = stiffness_variants(self.design.vehicle) if self.robust else [None]
             self._cache[(n, "stack")] = np.stack([self._response(n, var) for var in variants])
+        return self._cache[(n, "stack")]
+
+    def footprint_error(self, path, nominal: bool = False) -> float:
+        """Predicted peak lateral excursion [m] of the car's footprint from the planned one:
+        |e_cg| plus the heading error de/ds = (de/dt) / v times the CoG's distance to the
+        farther bumper (a yawed footprint's corner moves that much more); with ``robust`` the
+        worst over the car's :func:`stiffness_variants` (``nominal``: the design's car only)."""
+        t_end = path.t_finish + PAD_S
+        n = int(2 ** math.ceil(math.log2(t_end / DT + 1)))
         ts = np.arange(n) * DT
         rho = np.asarray(path.rho(ts), dtype=float)
         rate = np.diff(rho, prepend=rho[0]) / DT
-        e = np.fft.irfft(np.fft.rfft(rate) * self._cache[(n, "stack")], n, axis=1)
+        resp = self.responses(n)
+        e = np.fft.irfft(np.fft.rfft(rate) * (resp[:1] if nominal else resp), n, axis=1)
         e = e[:, ts <= t_end]
         veh = self.design.vehicle
         d = max(veh.cog_to_front, veh.cog_to_rear)
         de = np.abs(np.diff(e, axis=1, prepend=e[:, :1])) / DT
         return float(np.max(np.abs(e) + d * de / self.v))
 
-    def margin(self, path) -> float:
+    def margin(self, path, nominal: bool = False) -> float:
         """The planner's tracking margin [m] for ``path``: the predicted footprint error plus
-        :func:`near_limit_excess` of the path's peak lateral acceleration."""
+        :func:`near_limit_excess` of the path's peak lateral acceleration (``nominal``: on
+        the design's car only, the best estimate rather than the promise)."""
         t_end = path.t_finish + PAD_S
         ts = np.arange(0.0, t_end, DT)
         u = float(np.max(np.abs(path.rho(ts)))) * self.v * self.v / (self.design.mu * G)
-        return self.footprint_error(path) + near_limit_excess(u)
+        return self.footprint_error(path, nominal) + near_limit_excess(u)
 
 
 def tracking_model(design):
@@ -144,17 +152,23 @@ def tracking_model(design):
     :meth:`TrackingPredictor.margin` with one predictor per speed (to 0.1 m/s)."""
     cache: dict[float, TrackingPredictor] = {}
 
-    def predict(path, v: float) -> float:
+    def warm(v: float) -> TrackingPredictor:
+        """The predictor at speed v, with every transform length a plan can need."""
         key = round(float(v), 1)
         if key not in cache:
             cache[key] = TrackingPredictor(design, key, robust=True)
-        return cache[key].margin(path)
+            for n in WARM_N:  # the responses, and numpy's transform plans of that length
+                np.fft.irfft(np.fft.rfft(np.zeros(n)) * cache[key].responses(n), n, axis=1)
+        return cache[key]
 
-    def linear(path, v: float) -> float:
-        predict(path, v)  # fills the cache
-        return cache[round(float(v), 1)].peak_error(path)
+    def predict(path, v: float) -> float:
+        return warm(v).margin(path)
 
-    predict.linear = linear  # the uncorrected prediction (swerve.planning.margin._least_bad)
+    def nominal(path, v: float) -> float:
+        return warm(v).margin(path, nominal=True)
+
+    predict.nominal = nominal  # the best estimate (swerve.planning.margin._least_bad)
+    predict.warm = warm  # before the loop starts, so that plan latencies measure planning
     return predict
 
 

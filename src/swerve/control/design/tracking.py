@@ -152,20 +152,25 @@ def tracking_model(design):
     :meth:`TrackingPredictor.margin` with one predictor per speed (to 0.1 m/s)."""
     cache: dict[float, TrackingPredictor] = {}
 
-    def warm(v: float) -> TrackingPredictor:
-        """The predictor at speed v, with every transform length a plan can need."""
+    def at(v: float) -> TrackingPredictor:
         key = round(float(v), 1)
         if key not in cache:
             cache[key] = TrackingPredictor(design, key, robust=True)
-            for n in WARM_N:  # the responses, and numpy's transform plans of that length
-                np.fft.irfft(np.fft.rfft(np.zeros(n)) * cache[key].responses(n), n, axis=1)
         return cache[key]
 
+    def warm(v: float) -> TrackingPredictor:
+        """The predictor at speed v, with every transform length a plan can need (another
+        speed's, met while braking, computes the lengths its plans need when they need them)."""
+        pred = at(v)
+        for n in WARM_N:  # the responses, and numpy's transform plans of that length
+            np.fft.irfft(np.fft.rfft(np.zeros(n)) * pred.responses(n), n, axis=1)
+        return pred
+
     def predict(path, v: float) -> float:
-        return warm(v).margin(path)
+        return at(v).margin(path)
 
     def nominal(path, v: float) -> float:
-        return warm(v).margin(path, nominal=True)
+        return at(v).margin(path, nominal=True)
 
     predict.nominal = nominal  # the best estimate (swerve.planning.margin._least_bad)
     predict.warm = warm  # before the loop starts, so that plan latencies measure planning

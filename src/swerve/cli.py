@@ -334,7 +334,10 @@ def _print_run(s: dict, report: Path, static: dict | None) -> None:
             ("max / RMS tracking error", f"{100 * s['max_tracking_error_m']:.1f} / "
                                          f"{100 * s['rms_tracking_error_m']:.1f} cm"),
             ("peak lateral acceleration", f"{s['peak_lateral_accel_g']:.2f} g"),
-            ("min clearance", _opt(s["min_clearance_m"], "m")),
+            ("min clearance / y_safe", f"{_opt(s['min_clearance_m'], 'm')} / "
+                                       f"{_opt(s['y_safe_m'], 'm')}"),
+            ("tracking margin / needed", f"{_opt(s.get('tracking_margin_m'), 'm')} / "
+                                         f"{_opt(s.get('tracking_margin_needed_m'), 'm')}"),
             ("road departure", f"{s['road_departure_m']:.2f} m"),
             ("re-plans", str(s["replans"])),
             ("plan latency median / max", f"{_opt(s['plan_latency_us']['median'], 'us')} / "

@@ -49,3 +49,18 @@ def test_a_slide_is_a_warning():
     assert _slip_warning(0.5 * SLIP_LOST_DEG) == []
     (w,) = _slip_warning(28.5)
     assert "28 deg" in w and "slid or spun" in w
+
+
+def test_the_run_table_shows_the_margin(tmp_path):
+    from typer.testing import CliRunner
+
+    from swerve.cli import app
+
+    f = tmp_path / "p.toml"
+    f.write_text('[scenario]\nduration_s = 3.0\n[[obstacle]]\nx_m = 50.0\n')
+    res = CliRunner().invoke(app, ["run", str(f), "--out", str(tmp_path / "out")],
+                             env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    line = next(ln for ln in res.output.splitlines() if "tracking margin / needed" in ln)
+    s = __import__("json").loads((tmp_path / "out" / "summary.json").read_text())
+    assert f"{s['tracking_margin_m']:.3g} m" in line and s["tracking_margin_m"] > 0.0

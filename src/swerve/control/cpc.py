@@ -78,11 +78,16 @@ class CurvaturePreviewController(Controller):
         v = m.v
         kappa = curvature_uniform(self._ps, self._pk, m.s + v * self.T_r)
         r_ref = v * kappa
-        u_r = r_ref - m.r
-        u_e = -self.K_e(v) * m.e_cg
+        self.kappa_ref = kappa
+        self.r_ref = r_ref
+        return self._close(r_ref - m.r, -self.K_e(v) * m.e_cg)
+
+    def _close(self, u_r: float, u_e: float, d_ff: float = 0.0) -> float:
+        """R_r(u_r) + R_e(u_e) + d_ff through the angle and rate limits; the filters integrate
+        only while the command is not limited (conditional integration anti-windup)."""
         d_r = self._Rr.output(u_r)
         d_e = self._Re.output(u_e)
-        d = d_r + d_e
+        d = d_r + d_e + d_ff
         lo = self._prev - self.max_rate * self.dt
         hi = self._prev + self.max_rate * self.dt
         if lo < -self.max_steer:
@@ -93,12 +98,10 @@ class CurvaturePreviewController(Controller):
             d = hi
         elif d < lo:
             d = lo
-        else:  # not saturated: integrate (conditional integration anti-windup)
+        else:
             self._Rr.update(u_r)
             self._Re.update(u_e)
         self._prev = d
-        self.kappa_ref = kappa
-        self.r_ref = r_ref
         self.delta_r = d_r
         self.delta_e = d_e
         return d

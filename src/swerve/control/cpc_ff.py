@@ -85,26 +85,10 @@ class CurvaturePreviewFF(CurvaturePreviewController):
         f = q - i
         d_ff = self._cmd[i] + f * (self._cmd[i + 1] - self._cmd[i])
         r_m = self._rm[i] + f * (self._rm[i + 1] - self._rm[i])
-        u_r = r_m - m.r
-        u_e = -self.K_e(v) * m.e_cg
-        d_r = self._Rr.output(u_r)
-        d_e = self._Re.output(u_e)
-        d = d_r + d_e + d_ff
-        lo = self._prev - self.max_rate * self.dt
-        hi = self._prev + self.max_rate * self.dt
-        lo = max(lo, -self.max_steer)
-        hi = min(hi, self.max_steer)
-        out = min(max(d, lo), hi)
-        if out == d:  # not saturated: integrate (conditional integration anti-windup)
-            self._Rr.update(u_r)
-            self._Re.update(u_e)
-        self._prev = out
         self.kappa_ref = r_m / v if v > 1.0 else 0.0
         self.r_ref = r_m
-        self.delta_r = d_r
-        self.delta_e = d_e
         self.delta_ff = d_ff
-        return out
+        return self._close(r_m - m.r, -self.K_e(v) * m.e_cg, d_ff)
 
 
 __all__ = ["REBUILD_S", "V_TOL", "WINDOW_S", "CurvaturePreviewFF"]

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from swerve.road.kernels import curvature_uniform
+from swerve.vehicle.single_track_plant import _pacejka  # the plant's own magic formula
 
 N_PAR = 12
 """Length of the parameter vector :func:`model_params` packs for :func:`inverse_table`."""
@@ -55,13 +56,6 @@ def _shape(x, E):
 
 
 @njit(cache=True)
-def _pacejka(alpha, K, C, E, D):
-    """Axle lateral force of the magic formula with slope K at zero slip and peak D."""
-    x = K / (C * D) * alpha
-    return D * math.sin(C * math.atan(_shape(x, E)))
-
-
-@njit(cache=True)
 def _pacejka_inv(F, K, C, E, D):
     """The slip angle that gives axle force F (clamped to PEAK_USE of the peak)."""
     q = F / D
@@ -85,7 +79,7 @@ def _pacejka_inv(F, K, C, E, D):
 def _accel(vy, r, ay, v, p):
     """(v_y', r', F_yr) of the zero dynamics at lateral acceleration ay."""
     a_r = -math.atan2(vy - p[_LR] * r, v)
-    fyr = _pacejka(a_r, p[_CR], p[_TC], p[_TE], p[_DR])
+    fyr = _pacejka(a_r, p[_CR] / (p[_TC] * p[_DR]), p[_TC], p[_TE], p[_DR])
     L = p[_LF] + p[_LR]
     return ay - v * r, (p[_LF] * p[_M] * ay - L * fyr) / p[_JZ], fyr
 

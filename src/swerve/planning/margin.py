@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 
-from swerve.planning.types import PlannerConfig
+from swerve.planning.types import EDGE_MARGIN_MAX, Y_SAFE_MAX, PlannerConfig
 from swerve.planning.verdict import Avoid, Brake
 
 TrackingModel = Callable[[object, float], float]
@@ -26,10 +26,6 @@ MARGIN_TOL = 0.005
 """A margin within this [m] of the predicted error of its own plan is accepted."""
 MAX_ITER = 6
 """Most plannings one error-aware decision makes."""
-Y_SAFE_MAX = 5.0
-"""Largest y_safe [m] a PlannerConfig accepts."""
-EDGE_MAX = 5.0
-"""Largest edge margin [m] a PlannerConfig accepts."""
 
 
 def with_margin(config: PlannerConfig, margin: float,
@@ -41,7 +37,7 @@ def with_margin(config: PlannerConfig, margin: float,
     if margin <= 0.0 and edge <= 0.0:
         return config
     return dataclasses.replace(config, y_safe=config.y_safe + margin,
-                               edge_margin=min(config.edge_margin + edge, EDGE_MAX))
+                               edge_margin=min(config.edge_margin + edge, EDGE_MARGIN_MAX))
 
 
 def plan_with_margin(plan_fn: Callable[[PlannerConfig], object], config: PlannerConfig,

@@ -128,6 +128,12 @@ class RoadLimits:
                                                   dtype=float))
 
 
+Y_SAFE_MAX = 5.0
+"""Largest ``PlannerConfig.y_safe`` [m]."""
+EDGE_MARGIN_MAX = 5.0
+"""Largest ``PlannerConfig.edge_margin`` [m]."""
+
+
 @dataclass(frozen=True, slots=True)
 class PlannerConfig:
     """Planner settings (section III). Defaults, and why, in the planning package docstring."""
@@ -159,7 +165,7 @@ class PlannerConfig:
                                 f"{self.rho_rate_max!r}")
         _chk("config.T_min", self.T_min, 0.0, 20.0, lo_open=True, unit="s")
         _chk("config.T_r", self.T_r, 0.0, 5.0, unit="s")
-        _chk("config.y_safe", self.y_safe, 0.0, 5.0, unit="m")
+        _chk("config.y_safe", self.y_safe, 0.0, Y_SAFE_MAX, unit="m")
         _chk("config.y_step", self.y_step, 0.0, 10.0, lo_open=True, unit="m")
         _chk("config.T_step", self.T_step, 0.0, 10.0, lo_open=True, unit="s")
         if isinstance(self.n_max, bool) or not isinstance(self.n_max, int) or not (
@@ -172,7 +178,7 @@ class PlannerConfig:
             raise PlanningError(
                 f"config.search must be one of {', '.join(SEARCHES)}, got {self.search!r}")
         _chk("config.accel_margin", self.accel_margin, 0.0, 1.0, lo_open=True)
-        _chk("config.edge_margin", self.edge_margin, 0.0, 5.0, unit="m")
+        _chk("config.edge_margin", self.edge_margin, 0.0, EDGE_MARGIN_MAX, unit="m")
         if not isinstance(self.brake, BrakeParams):
             raise PlanningError(f"config.brake must be a BrakeParams, got {self.brake!r}")
         _chk("config.side_hysteresis", self.side_hysteresis, 0.0, 1.0)

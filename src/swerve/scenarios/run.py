@@ -688,6 +688,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
             on = np.flatnonzero(s_c - 0.5 * vehicle.length >= case.map_start)
             on_map = float(t[on[0]]) if on.size else float(t[-1])
     controller = sc.controller.name or DEFAULT_TRACKER
+    needs = _margins_needed(sup)
     last = sup.events[-1].verdict if sup.events else None
     first = sup.first.verdict if sup.first else None
     metrics = res.metrics()
@@ -716,13 +717,13 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                             "max": max(lat) if lat else None},
         "planner_latency_ms": (None if getattr(sup, "latency_s", None) is None
                                else 1000.0 * sup.latency_s),
-        "warnings": _warnings(sup, lat) + _slip_warning(metrics.peak_beta_deg),
+        "warnings": _warnings(sup, lat, needs) + _slip_warning(metrics.peak_beta_deg),
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
         "plant": plant_name,
         "controller": controller,
         "y_safe_m": sup.config.y_safe,
         "tracking_margin_m": _tracking_margin(sup.events),
-        "tracking_margin_needed_m": _margin_needed(sup),
+        "tracking_margin_needed_m": max((n for _, n in needs), default=None),
         "T_min_s": sup.config.T_min,
         "rho_rate_max_1pms": _num(sup.config.rho_rate_max),
         "T_r_s": design.T_r,
@@ -771,14 +772,14 @@ def _tracking_margin(events) -> float | None:
     return max(ms) if ms else None
 
 
-def _margin_needed(sup) -> float | None:
-    """The largest tracking margin [m] the executed plans needed (their predicted footprint
-    error); above ``tracking_margin_m`` only where braking could not avoid the collision and the
-    planner swerved with what fitted. None without error-aware planning or an executed Avoid."""
+def _margins_needed(sup) -> list[tuple[PlanEvent, float]]:
+    """Every executed Avoid with the tracking margin [m] it needed (its predicted footprint
+    error); above its ``margin`` only where braking could not avoid the collision and the
+    planner swerved with what fitted. Empty without error-aware planning."""
     predict = getattr(sup, "predict", None)
-    need = [predict(ev.verdict.path, ev.ego.v) for ev in sup.events if predict is not None
-            and isinstance(ev.verdict, Avoid) and ev.t_effect is not None]
-    return max(need) if need else None
+    return [(ev, predict(ev.verdict.path, ev.ego.v)) for ev in sup.events
+            if predict is not None and isinstance(ev.verdict, Avoid)
+            and ev.t_effect is not None]
 
 
 SLIP_LOST_DEG = 10.0
@@ -795,19 +796,16 @@ def _slip_warning(peak_beta_deg: float) -> list[str]:
             f"cleared every obstacle"]
 
 
-def _warnings(sup, latencies_us) -> list[str]:
+def _warnings(sup, latencies_us, needs: list[tuple[PlanEvent, float]]) -> list[str]:
     """What the user must know about a run that its numbers do not say."""
     out = []
-    predict = getattr(sup, "predict", None)
-    for ev in sup.events if predict is not None else ():
-        if isinstance(ev.verdict, Avoid) and ev.t_effect is not None:
-            need = predict(ev.verdict.path, ev.ego.v)
-            if ev.margin < need - MARGIN_TOL:
-                out.append(
-                    f"the plan at {ev.t:.2f} s needed a {need:.2f} m tracking margin beyond "
-                    f"y_safe but only {ev.margin:.2f} m fitted; braking could not avoid the "
-                    f"collision, so it swerved: expect up to {need - ev.margin:.2f} m less "
-                    f"clearance, or that much beyond the road edge")
+    for ev, need in needs:
+        if ev.margin < need - MARGIN_TOL:
+            out.append(
+                f"the plan at {ev.t:.2f} s needed a {need:.2f} m tracking margin beyond "
+                f"y_safe but only {ev.margin:.2f} m fitted; braking could not avoid the "
+                f"collision, so it swerved: expect up to {need - ev.margin:.2f} m less "
+                f"clearance, or that much beyond the road edge")
     lat_s = getattr(sup, "latency_s", None)
     if lat_s is not None and latencies_us and max(latencies_us) > 1e6 * lat_s:
         out.append(f"a plan took {max(latencies_us) / 1e3:.2f} ms to compute, more than the "

@@ -21,7 +21,6 @@ the CPC); the choice is the 2-candidate grid of ``cpc+`` in :mod:`tuning`.
 from __future__ import annotations
 
 from swerve.control.baselines._common import (
-    limit,
     sideslip_gain,
     steer_lag,
     understeer_gradient,
@@ -84,20 +83,8 @@ class CurvaturePreviewPlus(CurvaturePreviewController):
             kappa = curvature_uniform(ps, pk, m.s + v * self.T_r)
             k_ff = curvature_uniform(ps, pk, m.s + v * self.T_lag)
         r_ref = v * kappa
-        u_r = r_ref - m.r
-        u_e = -self.K_e(v) * m.e_cg
-        d_r = self._Rr.output(u_r)
-        d_e = self._Re.output(u_e)
         d_ff = self.k_ff * (self.L + self.K_us * v * v) * k_ff
-        d = d_r + d_e + d_ff
-        out = limit(d, self._prev, self.max_steer, self.max_rate * self.dt)
-        if out == d:  # not saturated: integrate (conditional integration anti-windup)
-            self._Rr.update(u_r)
-            self._Re.update(u_e)
-        self._prev = out
         self.kappa_ref = kappa
         self.r_ref = r_ref
-        self.delta_r = d_r
-        self.delta_e = d_e
         self.delta_ff = d_ff
-        return out
+        return self._close(r_ref - m.r, -self.K_e(v) * m.e_cg, d_ff)

@@ -94,18 +94,28 @@ class TrackingPredictor:
             self._cache[key] = out
         return self._cache[key]
 
+    @staticmethod
+    def _sampled(path) -> tuple[int, np.ndarray, np.ndarray]:
+        """(n, keep, rho): the path's curvature on the n-sample transform grid from the
+        planning instant, and which samples lie within the prediction (to t_finish + PAD_S)."""
+        t_end = path.t_finish + PAD_S
+        n = int(2 ** math.ceil(math.log2(t_end / DT + 1)))
+        ts = np.arange(n) * DT
+        return n, ts <= t_end, np.asarray(path.rho(ts), dtype=float)
+
+    @staticmethod
+    def _errors(n: int, keep: np.ndarray, rho: np.ndarray, responses: np.ndarray) -> np.ndarray:
+        """e_cg(t) on the kept samples, one row per response: the transform of the curvature
+        rate times E(jw) / (jw)."""
+        rate = np.diff(rho, prepend=rho[0]) / DT
+        return np.fft.irfft(np.fft.rfft(rate) * responses, n, axis=-1)[..., keep]
+
     def linear_error(self, path, vehicle=None) -> tuple[np.ndarray, np.ndarray]:
         """(t, e_cg(t)) of the linear closed loop following ``path`` (a planner Path), from
         the planning instant, the loop at rest on the path's initial curvature; on
         ``vehicle`` (None: the design's)."""
-        t_end = path.t_finish + PAD_S
-        n = int(2 ** math.ceil(math.log2(t_end / DT + 1)))
-        ts = np.arange(n) * DT
-        rho = np.asarray(path.rho(ts), dtype=float)
-        rate = np.diff(rho, prepend=rho[0]) / DT
-        e = np.fft.irfft(np.fft.rfft(rate) * self._response(n, vehicle), n)
-        keep = ts <= t_end
-        return ts[keep], e[keep]
+        n, keep, rho = self._sampled(path)
+        return (np.arange(n) * DT)[keep], self._errors(n, keep, rho, self._response(n, vehicle))
 
     def peak_error(self, path) -> float:
         """Predicted peak |e_cg| [m] of following ``path`` (the linear closed loop)."""
@@ -124,14 +134,11 @@ class TrackingPredictor:
         |e_cg| plus the heading error de/ds = (de/dt) / v times the CoG's distance to the
         farther bumper (a yawed footprint's corner moves that much more); with ``robust`` the
         worst over the car's :func:`stiffness_variants` (``nominal``: the design's car only)."""
-        t_end = path.t_finish + PAD_S
-        n = int(2 ** math.ceil(math.log2(t_end / DT + 1)))
-        ts = np.arange(n) * DT
-        rho = np.asarray(path.rho(ts), dtype=float)
-        rate = np.diff(rho, prepend=rho[0]) / DT
+        return self._footprint(*self._sampled(path), nominal)
+
+    def _footprint(self, n: int, keep: np.ndarray, rho: np.ndarray, nominal: bool) -> float:
         resp = self.responses(n)
-        e = np.fft.irfft(np.fft.rfft(rate) * (resp[:1] if nominal else resp), n, axis=1)
-        e = e[:, ts <= t_end]
+        e = self._errors(n, keep, rho, resp[:1] if nominal else resp)
         veh = self.design.vehicle
         d = max(veh.cog_to_front, veh.cog_to_rear)
         de = np.abs(np.diff(e, axis=1, prepend=e[:, :1])) / DT
@@ -141,10 +148,9 @@ class TrackingPredictor:
         """The planner's tracking margin [m] for ``path``: the predicted footprint error plus
         :func:`near_limit_excess` of the path's peak lateral acceleration (``nominal``: on
         the design's car only, the best estimate rather than the promise)."""
-        t_end = path.t_finish + PAD_S
-        ts = np.arange(0.0, t_end, DT)
-        u = float(np.max(np.abs(path.rho(ts)))) * self.v * self.v / (self.design.mu * G)
-        return self.footprint_error(path, nominal) + near_limit_excess(u)
+        n, keep, rho = self._sampled(path)
+        u = float(np.max(np.abs(rho[keep]))) * self.v * self.v / (self.design.mu * G)
+        return self._footprint(n, keep, rho, nominal) + near_limit_excess(u)
 
 
 def tracking_model(design):

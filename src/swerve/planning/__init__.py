@@ -51,6 +51,11 @@ Defaults (``PlannerConfig``) and why:
   (:func:`swerve.control.design.steering.curvature_rate_limit`, which ``swerve run`` uses).
   A finite bound lengthens the quickest manoeuvre beyond ``T_min`` until its rate fits, and
   every candidate of Algorithm 1 must keep it.
+- ``rho_lock = inf``: a cap on rho_max from the steering lock (``swerve run`` uses
+  :func:`swerve.control.design.steering.curvature_lock_limit`, 80 % of the lock at the
+  design's speed): below about 20 km/h mu g / v^2 asks for more than the wheels can turn.
+- Speed floor: below ``kernels.V_STEER_MIN`` = 5 km/h no swerve is planned; the verdict is
+  ``Brake`` (the car stops within decimetres, and eq. 1's slip dynamics divide by v).
 - ``latency_s = 0``: how long after the planning instant a plan takes effect (``swerve run``'s
   ``[planner] latency_ms``): the manoeuvre starts ``t_start = T_r + latency_s`` after it, so
   the last point to steer holds the latency, and braking predictions add it to the brake's

@@ -1329,6 +1329,10 @@ OBS_OUT = 12
 A_SLOW, A_SCS, A_SCE, A_YS, A_YE, A_TS, A_TE, A_THREAT, A_TTC, A_BEHIND = range(10)
 
 CODE_NO_SLOWER, CODE_NOT_ON_PATH, CODE_AVOID, CODE_BRAKE_NONE, CODE_BRAKE_POLICY = range(5)
+V_STEER_MIN = 5.0 / 3.6
+"""Lowest ego speed [m/s] at which a swerve is planned: below walking pace (5 km/h) the car
+stops within a few decimetres, and the single-track model's slip dynamics (which divide by v)
+no longer describe it, so the answer is to brake."""
 
 
 @njit(cache=True)
@@ -1456,7 +1460,8 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
     """Detection to verdict: collision areas, threats, both sides of Algorithm 1, braking."""
     # ego = (v, y, psi, rho, L, W); road = (left, right, kappa);
     # cfg = (mu, T_min, y_safe, y_step, T_step, n_max, accel_margin, edge_margin, brake delay,
-    # brake jerk, station tol, search, policy, side_hysteresis, rho_rate_max); obs rows = (gap
+    # brake jerk, station tol, search, policy, side_hysteresis, rho_rate_max, rho_lock); obs
+    # rows = (gap
     # to bbox rear, L_bb, W_bb, y, v_x, v_y); pre = prefix rows on [0, t0] (real frame,
     # relative curvature).
     v, y0e, psi0e, rho0e, L_e, W_e = ego[0], ego[1], ego[2], ego[3], ego[4], ego[5]
@@ -1471,7 +1476,7 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
     K = obs.shape[0]
     for i in range(out.shape[0]):
         out[i] = np.nan
-    rho_max = margin * mu * G / (v * v)
+    rho_max = min(margin * mu * G / (v * v), cfg[15])
     out[H_RHOMAX] = rho_max
     # state at the manoeuvre start (end of the prefix)
     if n_pre > 0:
@@ -1559,6 +1564,14 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
         y_lo = (right + 0.5 * W_e + em) if side == 0 else -(left - 0.5 * W_e - em)
         y_lo = min(y_lo, sg * yt0)
         y_hi = max(y_road, sg * yt0)
+        if v < V_STEER_MIN:  # walking pace: no swerve, brake
+            for i in range(SIDE_OUT):
+                so[i] = np.nan
+            so[O_FOUND] = 0.0
+            so[O_XCASE] = 0.0
+            so[O_XCLEAR] = 0.0
+            so[O_NIT] = 0.0
+            continue
         algorithm1(pre_n, n_pre, t0, sg * yt0, sg * pt0, sg * rt0, v, R1, R2, T_min, T_step,
                    T_hi, y_road, y_sh, y_step, n_max, obs_n, K, ys, L_e, W_e, tol, search, y_lo,
                    y_hi, so, rate_max)
@@ -1567,8 +1580,9 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
     for side in range(2):
         so = out[HEAD + SIDE_OUT * side: HEAD + SIDE_OUT * (side + 1)]
         if so[O_FOUND] == 1.0:
-            kn = kappa if side == 0 else -kappa
-            pk = max(abs(rt0 + kn), abs(so[O_R1] + kn), abs(-so[O_R2] + kn), abs(kn))
+            sg = 1.0 if side == 0 else -1.0  # side-normalised: the ego's sg rt0, the road's sg kappa
+            kn = sg * kappa
+            pk = max(abs(sg * rt0 + kn), abs(so[O_R1] + kn), abs(-so[O_R2] + kn), abs(kn))
             peaks[side] = pk
     chosen = -1
     if peaks[0] < np.inf or peaks[1] < np.inf:

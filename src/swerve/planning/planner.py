@@ -116,6 +116,9 @@ def decode(out, segs, ego, road, obstacles, config, pre, t0, obs) -> Avoid | Bra
         o = obstacles[crit]
         what = "a full stop" if o.v_x <= 0.0 else "slowing to the obstacle's speed"
         common["reason"] = f"brake-first: {what} avoids contact with y_safe"
+    elif ego.v < kn.V_STEER_MIN:
+        common["reason"] = (f"ego speed {ego.v * 3.6:.3g} km/h is below the planner's "
+                            f"{kn.V_STEER_MIN * 3.6:g} km/h floor for a swerve: brake")
     else:
         common["reason"] = "no collision-free manoeuvre on either side (Algorithm 1)"
     return _build(Brake, common)

@@ -154,6 +154,7 @@ class PlannerConfig:
     search: str = "linear"
     rho_rate_max: float = math.inf
     latency_s: float = 0.0
+    rho_lock: float = math.inf
     _row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -163,7 +164,11 @@ class PlannerConfig:
                 isinstance(self.rho_rate_max, int | float) and self.rho_rate_max > 0.0):
             raise PlanningError(f"config.rho_rate_max must be > 0 1/(m s) (inf: no limit), got "
                                 f"{self.rho_rate_max!r}")
-        _chk("config.T_min", self.T_min, 0.0, 20.0, lo_open=True, unit="s")
+        if isinstance(self.rho_lock, bool) or not (
+                isinstance(self.rho_lock, int | float) and self.rho_lock > 0.0):
+            raise PlanningError(f"config.rho_lock must be > 0 1/m (inf: no limit), got "
+                                f"{self.rho_lock!r}")
+        _chk("config.T_min", self.T_min, 0.0, 60.0, lo_open=True, unit="s")
         _chk("config.T_r", self.T_r, 0.0, 5.0, unit="s")
         _chk("config.y_safe", self.y_safe, 0.0, Y_SAFE_MAX, unit="m")
         _chk("config.y_step", self.y_step, 0.0, 10.0, lo_open=True, unit="m")
@@ -188,7 +193,7 @@ class PlannerConfig:
             self.accel_margin, self.edge_margin, self.brake.delay_s + self.latency_s,
             self.brake.jerk_mps3,
             self.station_tol, SEARCHES.index(self.search), POLICIES.index(self.policy),
-            self.side_hysteresis, self.rho_rate_max], dtype=float))
+            self.side_hysteresis, self.rho_rate_max, self.rho_lock], dtype=float))
 
     @property
     def t_start(self) -> float:
@@ -198,8 +203,8 @@ class PlannerConfig:
         return self.T_r + self.latency_s
 
     def rho_max(self, v: float) -> float:
-        """rho_max = accel_margin mu g / v^2 (section III-D.1)."""
-        return self.accel_margin * self.mu * kn.G / (v * v)
+        """rho_max = accel_margin mu g / v^2 (section III-D.1), at most ``rho_lock``."""
+        return min(self.accel_margin * self.mu * kn.G / (v * v), self.rho_lock)
 
 
 @dataclass(frozen=True, slots=True)

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swerve.control.design import design_cpc
-from swerve.control.design.steering import curvature_rate_limit
+from swerve.control.design.steering import curvature_lock_limit, curvature_rate_limit
 from swerve.control.design.tracking import tracking_model
 from swerve.control.trackers import DEFAULT_TRACKER, tracker
 from swerve.obstacles import MotionChange, ObstacleTrack, road_box
@@ -462,7 +462,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     T_min = sc.planner.min_period_s or design.T_min
     config = PlannerConfig(mu=mu, T_min=T_min, T_r=design.T_r, y_safe=sc.planner.safety_margin_m,
                            policy=sc.planner.policy, rho_rate_max=curvature_rate_limit(design),
-                           latency_s=planner_latency(sc))
+                           rho_lock=curvature_lock_limit(design), latency_s=planner_latency(sc))
     duration = case.duration
     lane = _initial_reference(case, vehicle)
     ctrl = tracker(sc.controller.name, design)

@@ -103,7 +103,7 @@ class RoadTable(_Strict):
 class EgoTable(_Strict):
     """``[ego]``: initial speed and lateral offset."""
 
-    speed_kmh: float = Field(90.0, gt=0.0, le=250.0)
+    speed_kmh: float = Field(90.0, ge=5.0, le=250.0)  # below walking pace: brake, not swerve
     lateral_offset_m: float = 0.0
 
 

@@ -340,12 +340,13 @@ def _design_yaw(vehicle, actuator, v, mu, specs: CPCSpecs) -> dict:
 
 
 def _worst_pm(vehicle, actuator, v, c) -> float:
-    """Lowest yaw-loop PM [deg] of gains c over the robustness grid (unstable: -inf)."""
+    """Lowest yaw-loop PM [deg] of gains c over the robustness grid (unstable: -inf); its
+    speeds are floored at the linear model's V_MIN."""
     kp, ki, leak, zl, pl = c
     worst = math.inf
     for r in ROBUST_SPEED_RATIOS:
         for mu in ROBUST_MUS:
-            lp = CPCLoops(vehicle, actuator, v * r, mu, kp, ki, leak, zl, pl)
+            lp = CPCLoops(vehicle, actuator, max(v * r, V_MIN), mu, kp, ki, leak, zl, pl)
             m = margins(lp.yaw(SEARCH_W), SEARCH_W)
             if not m.crossovers or math.isfinite(m.lower_gain_margin_db):
                 return -math.inf
@@ -438,8 +439,14 @@ def _design_preview(loops: CPCLoops, specs: CPCSpecs, yaw: dict) -> dict:
             break
         f_hi = f_bw
     band = (lo, max(f_hi, 2.0 * lo))
+    T_r_fit = T_r
+    if T_r < 0.0:  # the response leads the curvature: no preview, the bandwidth at T_r = 0
+        T_r = 0.0
+        f_prev = preview_bandwidth(loops, T_r, specs.preview_error)
+        f_bw = min(f_prev, cap)
     limited = "preview error" if f_prev <= cap else f"yaw-loop {specs.f_bw_cap}"
-    return dict(T_r=T_r, f_bw=f_bw, f_bw_preview=f_prev, band=band, limited=limited, cap=cap)
+    return dict(T_r=T_r, T_r_fit=T_r_fit, f_bw=f_bw, f_bw_preview=f_prev, band=band,
+                limited=limited, cap=cap)
 
 
 def preview_summary(loops: CPCLoops, T_r: float, f_bw: float, specs: CPCSpecs,
@@ -678,6 +685,14 @@ def design_cpc(vehicle, actuator=None, v: float = 25.0, mu: float = 1.0,
            f"({p['cap']:.3f} Hz)")
         + f"; limited by the {p['limited']}; F_rho outside G_rho^CL (eq. 9)"
     )
+    if p["T_r_fit"] < 0.0:
+        notes.append(
+            f"preview time clamped to 0 (fit {p['T_r_fit']:.3f} s): at low speed the CoG's "
+            f"kinematic side slip (beta = l_r rho) makes the lateral response lead the "
+            f"curvature, and a preview can only read ahead (a negative T_r would start every "
+            f"manoeuvre before it was planned); the lead is left to the lateral loop, and "
+            f"f_bw is the preview-error bandwidth at T_r = 0"
+        )
     if p["limited"] != "preview error":
         notes.append(
             f"f_bw capped at the yaw loop's {specs.f_bw_cap} ({p['cap']:.3f} Hz) below the "

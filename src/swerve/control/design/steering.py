@@ -53,4 +53,24 @@ def curvature_rate_limit(design, max_steer_rate: float | None = None,
     return use * rate / steer_rate_per_curvature_rate(design)
 
 
-__all__ = ["STEER_RATE_USE", "curvature_rate_limit", "steer_rate_per_curvature_rate"]
+STEER_LOCK_USE = 0.8
+"""Share of the road-wheel angle limit a planned curvature may ask for: the rest is the lateral
+loop's, to correct an error while the manoeuvre is at its peak."""
+
+
+def curvature_lock_limit(design, use: float = STEER_LOCK_USE) -> float:
+    """rho_lock [1/m]: the steady-state curvature at ``use`` x the steering lock, at the
+    design's speed and friction: tan(use delta_max) / (L + K_us v^2), K_us the understeer
+    gradient of eq. (1) [rad s^2/m]. It binds below about 20 km/h (walking pace: rho_max =
+    0.94 mu g / v^2 would exceed what the wheels can turn)."""
+    from swerve.vehicle.params import cornering_stiffness
+
+    veh = design.vehicle
+    C_f, C_r = cornering_stiffness(veh, design.mu)
+    L = veh.l_f + veh.l_r
+    K_us = veh.mass / L * (veh.l_r / C_f - veh.l_f / C_r)
+    return float(np.tan(use * veh.max_steer) / max(L + K_us * design.v ** 2, 1e-3))
+
+
+__all__ = ["STEER_LOCK_USE", "STEER_RATE_USE", "curvature_lock_limit", "curvature_rate_limit",
+           "steer_rate_per_curvature_rate"]

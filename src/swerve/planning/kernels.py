@@ -1580,7 +1580,7 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
     for side in range(2):
         so = out[HEAD + SIDE_OUT * side: HEAD + SIDE_OUT * (side + 1)]
         if so[O_FOUND] == 1.0:
-            sg = 1.0 if side == 0 else -1.0  # side-normalised: the ego's sg rt0, the road's sg kappa
+            sg = 1.0 if side == 0 else -1.0  # side-normalised ego and road curvatures
             kn = sg * kappa
             pk = max(abs(sg * rt0 + kn), abs(so[O_R1] + kn), abs(-so[O_R2] + kn), abs(kn))
             peaks[side] = pk

@@ -179,12 +179,16 @@ def test_outputs_are_in_the_scenarios_cartesian_frame(zam_run):
     with (out / "trajectory.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     # the position is the CoG; trajectory.csv holds the footprint centre, cog_to_centre ahead
-    c, s = math.cos(st.orientation), math.sin(st.orientation)
+    # along the body's yaw. The run starts in steady cornering on the file's curved lane: the
+    # recorded orientation is the CoG's course, and the body yaws inside it by the side slip
+    # (here under a milliradian: 20 m/s on a gentle bend)
+    yaw0 = float(rows[0]["yaw_rad"])
+    c, s = math.cos(yaw0), math.sin(yaw0)
     assert float(rows[0]["x_m"]) == pytest.approx(st.position[0] + VEH.cog_to_centre * c,
                                                   abs=1e-6)
     assert float(rows[0]["y_m"]) == pytest.approx(st.position[1] + VEH.cog_to_centre * s,
                                                   abs=1e-6)
-    assert float(rows[0]["yaw_rad"]) == pytest.approx(st.orientation, abs=1e-9)
+    assert yaw0 == pytest.approx(st.orientation, abs=1e-3)
     with (out / "obstacles.csv").open() as fh:
         orow = next(csv.DictReader(fh))
     o = sc.obstacle_by_id(1402).initial_state

@@ -52,6 +52,10 @@ class Controller(ABC):
     def step(self, m: Measurement) -> float:
         """One control step: the commanded road-wheel angle [rad]."""
 
+    def prime(self, delta: float) -> None:  # noqa: B027 (optional hook, no-op by default)
+        """Set the internal states that hold a steering angle ``delta`` [rad] at zero error
+        (steady cornering at t = 0); by default nothing: the settling run gets there."""
+
     def set_path(self, path) -> None:
         """Switch to a new reference path without clearing the internal states (re-planning)."""
         self.path = path

@@ -107,6 +107,12 @@ class CurvaturePreviewController(Controller):
         return d
 
 
+    def prime(self, delta: float) -> None:
+        """Steady cornering: R_e's integrator holds ``delta`` (R_r's leaky integral decays to 0
+        at zero yaw-rate error, so in steady state the steering is the lateral loop's)."""
+        self._Re.set_steady(delta)
+        self._prev = delta
+
     def set_path(self, path) -> None:
         """Track a new reference path, keeping the filter states (re-planning)."""
         self.path = path

@@ -60,6 +60,10 @@ class CurvaturePreviewFF(CurvaturePreviewController):
         self._v_tab = -1.0
         self.delta_ff = 0.0
 
+    def prime(self, delta: float) -> None:
+        """Steady cornering: the feedforward holds the steering, the loops start at rest."""
+        self._prev = delta
+
     def set_path(self, path) -> None:
         super().set_path(path)
         self._v_tab = -1.0  # a new path: rebuild at the next step

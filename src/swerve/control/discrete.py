@@ -39,6 +39,19 @@ class DiscreteSS:
         for i in range(self.n):
             self.x[i] = 0.0
 
+    def set_steady(self, y: float) -> None:
+        """The state x = A x (zero input, held by the filter's pole at z = 1) with output y."""
+        if self.n == 0:
+            raise ValueError("a pure gain holds no steady state")
+        M = np.eye(self.n) - np.asarray(self.A)
+        _, sv, vt = np.linalg.svd(M)
+        null = vt[-1]
+        c = float(np.dot(self.C, null))
+        if sv[-1] > 1e-9 * max(sv[0], 1.0) or abs(c) < 1e-12:
+            raise ValueError("the filter has no integrator to hold a steady output")
+        for i in range(self.n):
+            self.x[i] = float(y * null[i] / c)
+
     def output(self, u: float) -> float:
         """y = C x + D u for the current state."""
         x = self.x

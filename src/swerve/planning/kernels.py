@@ -1542,6 +1542,9 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
     out[H_CRIT] = crit
     out[H_THI] = T_hi
     # both sides, side-normalised
+    yx = max(abs(left), abs(right))
+    ak = abs(kappa)
+    dk_lane = ak * ak * yx / max(1.0 - ak * yx, 1e-6)
     pre_n = np.empty((max(n_pre, 1), NCOL))
     obs_n = obs.copy()
     for side in range(2):
@@ -1551,8 +1554,10 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
             obs_n[j, 3] = sg * obs[j, 3]
             obs_n[j, 5] = sg * obs[j, 5]
         kn = sg * kappa
-        R1 = rho_max - kn
-        R2 = rho_max + kn
+        # the executed curvature at offset y holds the lane's kappa / (1 - kappa y), not
+        # kappa: the bound keeps the largest difference on the road, |kappa|^2 y / (1 - |kappa| y)
+        R1 = rho_max - kn - dk_lane
+        R2 = rho_max + kn - dk_lane
         y_road = (left - 0.5 * W_e - em) if side == 0 else -(right + 0.5 * W_e + em)
         y_sh = -np.inf
         for j in range(K):  # eq. (17)-(18), side-normalised: the far edge of each threat

@@ -11,11 +11,12 @@ rotation by the road's turn over the front overhang on a curved one). A CommonRo
 becomes one with :func:`swerve.scenarios.commonroad_import.load_commonroad`: its own road, its
 outputs in the scenario's Cartesian frame.
 The controller tracks a reference path for its CoG: the lane at the initial offset until a plan
-replaces it; each plan's curvature (closed form, eq. 15) becomes a new reference that starts on
-the old one just behind the CoG, so the previewed curvature stays continuous. On a road whose
-curvature is not constant (a CommonRoad road), the plan's curvature relative to the planner's
-constant road curvature is added to the road's own curvature at each station, so that the
-executed manoeuvre is the planned one relative to the real road.
+replaces it; each plan's curvature (closed form, eq. 15) becomes a new reference that starts at
+the plan's own state (offset and heading to the road at the CoG's station), and whose
+curvature is the plan's relative curvature plus that of the lane at the plan's offset,
+kappa / (1 - kappa y), with kappa the road's own curvature at each station (a CommonRoad road
+need not be of constant curvature); once the manoeuvre is over the reference is the target
+lane itself, the road's parallel, so it cannot drift across the lanes.
 The run's outcome is judged on what was *executed*: the ego footprint against every obstacle
 footprint (:mod:`swerve.sim.clearance`), whatever was planned.
 """
@@ -61,7 +62,7 @@ SUMMARY_SCHEMA_VERSION = 2
 ROAD_BACK = 30.0
 """A TOML scenario's road path starts this far [m] behind the ego front bumper at t = 0."""
 BACK = 2.0
-"""A new reference starts this far [m] behind the CoG, on the old one."""
+"""A new reference starts this far [m] behind the CoG (straight, so the CoG projects on it)."""
 DT_CONTROL = 0.01
 """The closed loop's control step [s] (:func:`swerve.sim.simulate`'s default)."""
 KNOT_DT = 0.01
@@ -313,8 +314,10 @@ class _Supervisor:
             fc = self.road.project(out[0] + off * math.cos(out[2]),
                                    out[1] + off * math.sin(out[2]), pr.s)
             y = fc.e
-            # the path's heading is the CoG's course (yaw plus side slip), not the body's yaw
-            course = float(out[2]) + math.atan2(float(out[4]), max(float(out[3]), 0.5))
+            # the path's heading is the course of the footprint centre, where y is measured
+            # (yaw plus that point's slip: its lateral speed is v_y + r d), not the body's yaw
+            course = float(out[2]) + math.atan2(float(out[4]) + float(out[5]) * off,
+                                                max(float(out[3]), 0.5))
             psi = (course - fc.psi_path + math.pi) % (2.0 * math.pi) - math.pi
             rho = float(out[5]) / v
             rho_path = float(self.road.curvature_at(pr.s))  # the lane the brake keeps to
@@ -385,33 +388,65 @@ class _Supervisor:
 
     def _reference(self, verdict: Avoid, m, tau: float = 0.0) -> Path:
         """The CoG reference of a plan from ``tau`` after its planning instant (the latency),
-        starting at the CoG's projection on the current one."""
+        starting at the CoG's projection on the current one: the manoeuvre on the road, then
+        the target lane itself (the road's parallel at the plan's final offset)."""
         p = verdict.path
-        horizon = max(p.t_finish - tau, 0.0) + 3.0
-        ts = np.arange(0.0, horizon + KNOT_DT, KNOT_DT)
-        rho = np.asarray(p.rho(ts + tau))
-        # start BACK m behind the CoG on the old reference (its curvature there), so that the
-        # CoG projects inside the new path, not onto its straight extension
-        old = self.ctrl.path
-        s_b = np.linspace(m.s - BACK, m.s, 9)[:-1]
+        t_m = max(p.t_finish - tau, 0.0) + 0.5  # the manoeuvre and a little of its tail
+        ts = np.arange(0.0, t_m + KNOT_DT, KNOT_DT)
+        # the plan's curvature relative to the road, and the CoG's offset from the centre line
+        # (footprint centre line less cog_to_centre x heading)
+        rel = np.asarray(p.rho(ts + tau)) - p.kappa
+        psi = np.asarray(p.psi(ts + tau))
+        y_cg = np.asarray(p.y(ts + tau)) - self.vehicle.cog_to_centre * psi
+        # the reference starts at the plan's own state, in the road frame: at the CoG's road
+        # station, the plan's offset and heading to the road (a first plan's are the measured
+        # ones, which the old lane's are not: the difference would stay in the reference as an
+        # offset and a heading error), BACK m behind the CoG, straight, so that the CoG
+        # projects inside the new path, not onto its straight extension
+        s_b = np.linspace(-BACK, 0.0, 9)[:-1]
+        xr, yr, p_road = self.road.pose_at(self._s_road)
+        p0 = p_road + float(psi[0])
+        xc, yc = xr - y_cg[0] * math.sin(p_road), yr + y_cg[0] * math.cos(p_road)
         s_k = np.concatenate([s_b - s_b[0], BACK + p.v * ts])
-        tail = s_k[-1] + max(self.v0 * self.case.duration, 50.0) + 100.0
+        # at offset y a lane parallel to the centre line curves kappa / (1 - kappa y), and its
+        # stations pass (1 - kappa y) times slower than the road's: the executed curvature is
+        # the plan's relative curvature plus that lane's (the planner's small-angle model; the
+        # cos(psi) of the exact Frenet equations is left to the target lane below)
         if self.case.constant_curvature:
-            rho = np.concatenate([old.curvature(s_b), rho])
-            s_k = np.append(s_k, tail)
-            rho = np.append(rho, self.limits.curvature)
-        else:
-            # the plan relative to the planner's constant road curvature, on the real road:
-            # reference station BACK is the CoG, at road station self._s_road
-            s_t = np.arange(s_k[-1] + ROAD_KNOT_DS, tail, ROAD_KNOT_DS)
-            kappa = self.limits.curvature
-            rho = np.concatenate([
-                old.curvature(s_b),
-                rho - kappa + self.road.curvature(self._s_road + p.v * ts),  # from now on
-                self.road.curvature(self._s_road + s_t - BACK)])
-            s_k = np.concatenate([s_k, s_t])
-        x0, y0, p0 = old.pose_at(m.s - BACK)
-        return Path.from_curvature(s_k, rho, x0=x0, y0=y0, psi0=p0, ds=0.1)
+            k_r = np.full_like(ts, self.limits.curvature)
+        else:  # the road's station along the plan, from its station rate
+            k0 = self.road.curvature(self._s_road + p.v * ts)
+            rate = 1.0 / (1.0 - k0 * y_cg)
+            s_road = self._s_road + np.concatenate([[0.0], np.cumsum(
+                0.5 * (rate[1:] + rate[:-1]) * np.diff(ts))]) * p.v
+            k_r = self.road.curvature(s_road)
+        rho = np.concatenate([np.zeros_like(s_b), rel + k_r / (1.0 - k_r * y_cg)])
+        start = dict(x0=xc - BACK * math.cos(p0), y0=yc - BACK * math.sin(p0), psi0=p0, ds=0.1)
+        man = Path.from_curvature(s_k, rho, **start)
+        # what the plan's small-angle model leaves out (0.5 mrad of heading, 4 cm of offset
+        # after a 3.5 m swerve on a 250 m radius) is taken out by two smooth curvature bumps
+        # over the manoeuvre (one Newton step on the end's offset and heading to the road), so
+        # that the reference ends parallel to the road at the plan's final offset
+        y_end = float(y_cg[-1])
+        sig = s_k[len(s_b):] - BACK
+        L = max(float(sig[-1]), 1e-6)
+        b = np.zeros((2, s_k.shape[0]))
+        b[0, len(s_b):] = np.sin(np.pi * sig / L) ** 2
+        b[1, len(s_b):] = np.sin(2.0 * np.pi * sig / L) * np.sin(np.pi * sig / L)
+        # small-angle effect of each bump on the end heading (its integral) and offset
+        J = np.array([[np.trapezoid(bi[len(s_b):], sig) for bi in b],
+                      [np.trapezoid(bi[len(s_b):] * (L - sig), sig) for bi in b]])
+        x_e, y_e, p_e = man.pose_at(man.s[-1])
+        pr = self.road.project(x_e, y_e, self._s_road)
+        miss = np.array([-math.remainder(p_e - pr.psi_path, 2.0 * math.pi), y_end - pr.e])
+        if np.all(np.isfinite(miss)) and abs(np.linalg.det(J)) > 1e-12:
+            man = Path.from_curvature(s_k, rho + np.linalg.solve(J, miss) @ b, **start)
+        # then the target lane itself, from where the manoeuvre ends
+        x_e, y_e, _ = man.pose_at(man.s[-1])
+        lane = self.road.offset(y_end)
+        u0 = lane.project(x_e, y_e).s
+        tail = max(self.v0 * self.case.duration, 50.0) + 100.0
+        return man.then(lane, u0, min(tail, lane.s[-1] - u0 - 0.1))
 
 
 SupervisorFactory = Callable[..., object]
@@ -491,7 +526,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     heading0 = case.heading_offset + (p_road - float(lane.psi[0]))
     res = simulate(pl, ctrl, lane, duration=duration, v0=v0, heading_offset=heading0,
                    hook=hook, hook_path=True, stop_at_standstill=False,
-                   until=_RunEnd(case, vehicle, sup))
+                   until=_RunEnd(case, vehicle, sup),
+                   settle=SETTLE_S if sc.ego.steady_cornering else 0.0)
     run = _judge(case, res, design, vehicle, sup, pl.name)
     if on_judged is not None:  # e.g. write the run's files before any oracle can fail
         on_judged(run)
@@ -499,6 +535,10 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     return run
 
 
+SETTLE_S = 6.0
+"""How long [s] the closed loop settles on the lead-in arc before a run that starts on a curve
+(``[ego] steady_cornering``): lane keeping on a 250 m radius at 90 km/h then starts within
+2 cm of the lane (0.29 m of start-up transient without it)."""
 MAP_END_TOL = 0.1
 """The footprint is beyond the mapped road once its front is this close [m] to the station where
 the map ends: the lanelets' end edge need not be normal to the centre line, and a yawed

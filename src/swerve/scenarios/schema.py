@@ -101,10 +101,13 @@ class RoadTable(_Strict):
 
 
 class EgoTable(_Strict):
-    """``[ego]``: initial speed and lateral offset."""
+    """``[ego]``: initial speed and lateral offset; ``steady_cornering`` (default true): on a
+    road that is curved where the run starts, the car starts in steady cornering at its
+    lane's curvature (plant and controller settled), false: straight wheels, no yaw rate."""
 
     speed_kmh: float = Field(90.0, ge=5.0, le=250.0)  # below walking pace: brake, not swerve
     lateral_offset_m: float = 0.0
+    steady_cornering: bool = True
 
 
 class PlannerTable(_Strict):

@@ -53,6 +53,8 @@ def simulate(
     stop_at_standstill: bool = True,
     hook_path: bool | None = None,
     until: Callable[[float, np.ndarray, Measurement], str | None] | None = None,
+    settle: float = 0.0,
+    prime_steer: float | None = None,
 ) -> SimResult:
     """Run the closed loop for ``duration`` s from the start of ``path`` at speed ``v0``.
 
@@ -63,6 +65,12 @@ def simulate(
     controller to a new reference path (``controller.set_path``): the simulator then measures
     against the controller's current path. ``until(t, plant_out, measurement)`` may end the run
     early at a control step by returning the reason (the result's ``message``).
+
+    ``settle`` > 0 on a path that starts curved: the run starts in steady cornering. The same
+    closed loop first runs ``settle`` s, unlogged, on the arc of the path's initial curvature
+    that ends tangent at its start (:func:`lead_in_arc`), the controller primed with the
+    linear model's steady steering (``prime_steer``, :meth:`Controller.prime`); the offsets
+    are then applied to the settled car, and the controller follows ``path`` with its states.
     """
     duration = check_range("duration", duration, 0.0, 3600.0, lo_open=True, unit="s")
     v0 = check_range("v0", v0, 0.0, 100.0, unit="m/s")
@@ -80,10 +88,34 @@ def simulate(
     nz_e = rng.normal(0.0, sensor.lateral_noise, n + 1) if sensor.lateral_noise else None
     nz_p = rng.normal(0.0, sensor.heading_noise, n + 1) if sensor.heading_noise else None
 
-    x0, y0, psi0 = path.pose_at(0.0)
-    plant.reset(x0 - lateral_offset * math.sin(psi0), y0 + lateral_offset * math.cos(psi0),
-                psi0 + heading_offset, v0)
-    controller.reset(path, v0)
+    settle = check_range("settle", settle, 0.0, 600.0, unit="s")
+    k0 = float(path.kappa[0])
+    if settle > 0.0 and k0 != 0.0:
+        # steady cornering at t = 0: the same closed loop, run first on the arc of the path's
+        # initial curvature that ends where the path starts (tangent), unlogged; the plant and
+        # the controller keep every state, and the controller then follows the path
+        from swerve.vehicle.linear import steady_steer
+
+        simulate(plant, controller, lead_in_arc(path, v0 * settle, LEAD_OUT_M), settle, v0,
+                 dt_control=dt_control, sensor=sensor, stop_at_standstill=False,
+                 prime_steer=steady_steer(plant.vehicle, v0, plant.mu, k0))
+        # exactly the run's start position (the settled car is there within its residual
+        # error); the heading offset is then the CoG course's: the body keeps its settled
+        # attitude to the path (the side slip of steady cornering), or the car would start
+        # with a course error of beta (4 mrad at 90 km/h on 250 m: 6 cm of transient)
+        x0, y0, psi0 = path.pose_at(0.0)
+        attitude = math.remainder(float(plant.out[P.PSI]) - psi0, 2.0 * math.pi)
+        plant.place(x0 - lateral_offset * math.sin(psi0), y0 + lateral_offset * math.cos(psi0),
+                    psi0 + attitude + heading_offset)
+        plant.t = 0.0  # the run's clock starts now (the plant's messages give its times)
+        controller.set_path(path)
+    else:
+        x0, y0, psi0 = path.pose_at(0.0)
+        plant.reset(x0 - lateral_offset * math.sin(psi0), y0 + lateral_offset * math.cos(psi0),
+                    psi0 + heading_offset, v0)
+        controller.reset(path, v0)
+        if prime_steer is not None:
+            controller.prime(prime_steer)
 
     L = np.zeros((n + 1, len(FIELDS)))
     noise = np.zeros((n + 1, 3))
@@ -156,6 +188,28 @@ def simulate(
         stopped = "completed" if last == n else "standstill"
     return SimResult(arrays=arrays, controller=controller.name, plant=plant.name,
                      success=True, message=stopped)
+
+
+LEAD_OUT_M = 300.0
+"""How far [m] the settling arc goes on past the path's start: the preview (v T_r ahead) reads
+the arc's curvature there, never a curvature step at its end."""
+
+
+def lead_in_arc(path, before: float, after: float = 0.0):
+    """The arc of ``path``'s initial curvature from ``before`` [m] ahead of its start to
+    ``after`` [m] past it, tangent to the path at its start (station ``before`` of the arc):
+    where a car in steady cornering comes from."""
+    from swerve.road.path import Path
+
+    k0 = float(path.kappa[0])
+    total = before + after
+    unit = Path.from_curvature([0.0, total], [k0, k0], ds=0.1)
+    xe, ye, pe = unit.pose_at(before)
+    x0, y0, psi0 = path.pose_at(0.0)
+    rot = psi0 - pe
+    c, s = math.cos(rot), math.sin(rot)
+    return Path.from_curvature([0.0, total], [k0, k0], x0=x0 - (c * xe - s * ye),
+                               y0=y0 - (s * xe + c * ye), psi0=rot, ds=0.1)
 
 
 _COLS = {name: j for j, name in enumerate(FIELDS)}

@@ -570,6 +570,8 @@ class _CommonRoadPlant(Plant):
             self._kd = np.zeros(n + 1)
             self._kdd = np.zeros(n + 1)
 
+    _POSE = (0, 1, 4)  # vehiclemodels' states: x, y, steering, speed, yaw, ...
+
     def _initial_state(self, x: float, y: float, psi: float, v: float) -> list:
         raise NotImplementedError
 

@@ -39,6 +39,15 @@ def single_track_matrices(vehicle: VehicleParams, v: float, mu: float = 1.0):
     return A, B
 
 
+def steady_steer(vehicle: VehicleParams, v: float, mu: float, kappa: float) -> float:
+    """Road-wheel angle [rad] of steady cornering at curvature kappa (eq. 1 at rest):
+    kappa (L + K_us v^2), K_us = M / L (l_r / C_f - l_f / C_r) the understeer gradient."""
+    Cf, Cr = cornering_stiffness(vehicle, mu)
+    L = vehicle.l_f + vehicle.l_r
+    K_us = vehicle.mass / L * (vehicle.l_r / Cf - vehicle.l_f / Cr)
+    return kappa * (L + K_us * v * v)
+
+
 def single_track(vehicle: VehicleParams, v: float, mu: float = 1.0):
     """Eq. (1) as a StateSpace: input delta_w [rad]; outputs (beta [rad], r [rad/s])."""
     import control as ct

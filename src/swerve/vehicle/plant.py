@@ -73,6 +73,16 @@ class Plant(ABC):
     def reset(self, x: float = 0.0, y: float = 0.0, psi: float = 0.0, v: float = 25.0) -> None:
         """Place the car at (x, y) with heading psi, speed v, no slip, straight wheels."""
 
+    _POSE = (0, 1, 2)
+    """Indices of x, y and the yaw angle in the plant's state vector ``_s``."""
+
+    def place(self, x: float, y: float, psi: float) -> None:
+        """Move the car rigidly to (x, y) with heading psi, keeping every other state (speeds
+        in the body frame, steering, slip): a settled car put where a run starts."""
+        ix, iy, ipsi = self._POSE
+        self._s[ix], self._s[iy], self._s[ipsi] = x, y, psi
+        self.out[X], self.out[Y], self.out[PSI] = x, y, psi
+
     @abstractmethod
     def advance(self, delta_cmd: float, duration: float, decel_cmd: float = 0.0) -> None:
         """Integrate ``duration`` s holding ``delta_cmd`` [rad] and ``decel_cmd`` [m/s^2]."""

@@ -63,13 +63,10 @@ def curvature_lock_limit(design, use: float = STEER_LOCK_USE) -> float:
     design's speed and friction: tan(use delta_max) / (L + K_us v^2), K_us the understeer
     gradient of eq. (1) [rad s^2/m]. It binds below about 20 km/h (walking pace: rho_max =
     0.94 mu g / v^2 would exceed what the wheels can turn)."""
-    from swerve.vehicle.params import cornering_stiffness
+    from swerve.vehicle.linear import steady_steer
 
-    veh = design.vehicle
-    C_f, C_r = cornering_stiffness(veh, design.mu)
-    L = veh.l_f + veh.l_r
-    K_us = veh.mass / L * (veh.l_r / C_f - veh.l_f / C_r)
-    return float(np.tan(use * veh.max_steer) / max(L + K_us * design.v ** 2, 1e-3))
+    per_curvature = steady_steer(design.vehicle, design.v, design.mu, 1.0)
+    return float(np.tan(use * design.vehicle.max_steer) / max(per_curvature, 1e-3))
 
 
 __all__ = ["STEER_LOCK_USE", "STEER_RATE_USE", "curvature_lock_limit", "curvature_rate_limit",

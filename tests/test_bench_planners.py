@@ -116,7 +116,9 @@ def test_bench_figures(tmp_path, zam_injected):
 
 
 def test_unrepresentable_case_is_refused_not_run():
-    r = run_one(BenchCase("a9", str(commonroad_dir() / "DEU_A9-3_1_T-1.xml")), "swerve")
+    # at 250 km/h the A9's bends (up to 3e-3 1/m) take all of 0.94 mu g: no manoeuvre has room
+    r = run_one(BenchCase("a9", str(commonroad_dir() / "DEU_A9-3_1_T-1.xml"), speed_kmh=250.0),
+                "swerve")
     assert r.status == "refused" and "curvature" in r.message
 
 

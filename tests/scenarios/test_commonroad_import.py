@@ -366,10 +366,19 @@ def test_refused_at_an_intersection(tmp_path):
         load_commonroad(bad)
 
 
-def test_refused_when_the_road_curvature_varies_too_much():
-    # the A9's lanelet joints bend its centre line by up to 3e-3 1/m over 10 m: at 102 km/h
-    # that is 0.24 g the constant-curvature planner does not budget
-    _one_line_exit_2(runner.invoke(app, ["run", str(A9)]), "curvature", "DEU_A9-3_1_T-1.xml")
+def test_a_road_of_varying_curvature_plans_with_its_range():
+    # the A9's lanelet joints bend its centre line by up to 3e-3 1/m over 10 m: the planner
+    # plans in the road's frame and keeps that range in its curvature bound
+    case = load_commonroad(A9)
+    lo, hi = case.limits.curvature_range
+    assert lo < case.limits.curvature < hi and hi - lo > 4e-3
+    assert not case.constant_curvature
+
+
+def test_refused_where_the_bends_take_the_whole_budget():
+    # at 250 km/h, 0.94 mu g / v^2 is 1.7e-3 1/m: less than the A9's bends
+    _one_line_exit_2(runner.invoke(app, ["run", str(A9), "--speed-kmh", "250"]),
+                     "curvature", "no manoeuvre has room", "DEU_A9-3_1_T-1.xml")
 
 
 def test_alongside_obstacles_are_road_users_and_an_overlapping_one_refused(tmp_path):

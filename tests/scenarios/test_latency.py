@@ -34,11 +34,19 @@ def test_a_plan_takes_effect_after_the_latency(latency_ms, steps):
     assert first_change >= ev.t_effect - 1e-9
 
 
-def test_a_late_plan_costs_clearance():
+def test_a_late_plan_costs_room_not_clearance():
+    """The planner knows its latency: the manoeuvre starts later, so the last points move out
+    by what the car covers meanwhile (v x latency; the last point to steer within its 2 cm
+    bisection and the margin of a different manoeuvre), and the clearance is still kept."""
     on_time = _run(_case(latency_ms=0.0)).summary
     late = _run(_case(latency_ms=300.0)).summary
     assert on_time["outcome"] == late["outcome"] == "avoided"
-    assert late["min_clearance_m"] < on_time["min_clearance_m"]
+    v = 25.0
+    assert late["last_point_to_brake_m"] - on_time["last_point_to_brake_m"] == pytest.approx(
+        v * 0.3, abs=1e-6)
+    assert late["last_point_to_steer_m"] - on_time["last_point_to_steer_m"] >= v * 0.3 - 0.02
+    for s in (on_time, late):
+        assert s["min_clearance_m"] >= 0.3 - 0.01
 
 
 def test_a_plan_slower_than_the_latency_is_a_warning():

@@ -46,9 +46,7 @@ def runs():
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)
 def test_outcome_agrees_with_both_oracles(runs, path):
     run = runs(path)
-    if isinstance(run, UnsupportedScenario):
-        assert path.stem == "DEU_A9-3_1_T-1", run  # its varying curvature (issue: real roads)
-        return
+    assert not isinstance(run, UnsupportedScenario), run  # every shipped road plans
     s = run.summary
     o = s["oracles"]
     assert o["agree"] is True, o.get("disagreement")

@@ -1541,9 +1541,10 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
                 crit = j
     out[H_CRIT] = crit
     out[H_THI] = T_hi
-    # both sides, side-normalised
+    # both sides, side-normalised; the road's curvature over the stretch in [k_lo, k_hi]
+    k_lo, k_hi = road[3], road[4]
     yx = max(abs(left), abs(right))
-    ak = abs(kappa)
+    ak = max(abs(k_lo), abs(k_hi))
     dk_lane = ak * ak * yx / max(1.0 - ak * yx, 1e-6)
     pre_n = np.empty((max(n_pre, 1), NCOL))
     obs_n = obs.copy()
@@ -1554,10 +1555,14 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
             obs_n[j, 3] = sg * obs[j, 3]
             obs_n[j, 5] = sg * obs[j, 5]
         kn = sg * kappa
-        # the executed curvature at offset y holds the lane's kappa / (1 - kappa y), not
-        # kappa: the bound keeps the largest difference on the road, |kappa|^2 y / (1 - |kappa| y)
-        R1 = rho_max - kn - dk_lane
-        R2 = rho_max + kn - dk_lane
+        # the executed curvature is the plan's relative one plus the road's (anywhere in
+        # [k_lo, k_hi] along the manoeuvre), and at offset y the lane's kappa / (1 - kappa y),
+        # not kappa: the bound keeps the worst road curvature and the largest offset difference
+        # on the road, |kappa|^2 y / (1 - |kappa| y)
+        kn_hi = max(sg * k_lo, sg * k_hi)
+        kn_lo = min(sg * k_lo, sg * k_hi)
+        R1 = rho_max - kn_hi - dk_lane
+        R2 = rho_max + kn_lo - dk_lane
         y_road = (left - 0.5 * W_e - em) if side == 0 else -(right + 0.5 * W_e + em)
         y_sh = -np.inf
         for j in range(K):  # eq. (17)-(18), side-normalised: the far edge of each threat

@@ -33,10 +33,11 @@ def check_inputs(ego, road, obstacles, config) -> None:
         raise PlanningError(
             f"road width {road.left - road.right:g} m is less than ego.width + 2 "
             f"config.edge_margin ({ego.width + 2.0 * config.edge_margin:g} m)")
-    if config.rho_max(ego.v) <= abs(road.curvature):
+    k_abs = max(abs(k) for k in road.curvature_range)
+    if config.rho_max(ego.v) <= k_abs:
         raise PlanningError(
-            f"road.curvature ({road.curvature:g} 1/m) is beyond the friction limit rho_max "
-            f"({config.rho_max(ego.v):g} 1/m at ego.v = {ego.v:g} m/s, config.mu = "
+            f"road curvature ({k_abs:g} 1/m at its largest) is beyond the friction limit "
+            f"rho_max ({config.rho_max(ego.v):g} 1/m at ego.v = {ego.v:g} m/s, config.mu = "
             f"{config.mu:g})")
 
 

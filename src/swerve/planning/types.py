@@ -110,11 +110,15 @@ class Obstacle:
 
 @dataclass(frozen=True, slots=True)
 class RoadLimits:
-    """Lateral road limits (left > right) and the constant road curvature kappa (left +)."""
+    """Lateral road limits (left > right) and the road curvature kappa (left +) where the ego
+    car is; ``curvature_min`` / ``curvature_max``: the range of the road's curvature over the
+    stretch a manoeuvre can use (None: kappa, a road of constant curvature)."""
 
     left: float
     right: float
     curvature: float = 0.0
+    curvature_min: float | None = None
+    curvature_max: float | None = None
     _row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -124,8 +128,21 @@ class RoadLimits:
         if not self.left > self.right:
             raise PlanningError(
                 f"road.left ({self.left!r} m) must be greater than road.right ({self.right!r} m)")
-        object.__setattr__(self, "_row", np.array([self.left, self.right, self.curvature],
-                                                  dtype=float))
+        lo = self.curvature if self.curvature_min is None else self.curvature_min
+        hi = self.curvature if self.curvature_max is None else self.curvature_max
+        _chk("road.curvature_min", lo, -0.2, 0.2, unit="1/m")
+        _chk("road.curvature_max", hi, -0.2, 0.2, unit="1/m")
+        if not lo <= self.curvature <= hi:
+            raise PlanningError(
+                f"road.curvature ({self.curvature!r} 1/m) must lie in [road.curvature_min, "
+                f"road.curvature_max] = [{lo!r}, {hi!r}] 1/m")
+        object.__setattr__(self, "_row", np.array([self.left, self.right, self.curvature,
+                                                   lo, hi], dtype=float))
+
+    @property
+    def curvature_range(self) -> tuple[float, float]:
+        """(lowest, highest) road curvature [1/m] over the stretch."""
+        return float(self._row[3]), float(self._row[4])
 
 
 Y_SAFE_MAX = 5.0

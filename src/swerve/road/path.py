@@ -260,19 +260,6 @@ class Path:
         xp, yp, pp = self.pose(sa)
         return xp - ea * np.sin(pp), yp + ea * np.cos(pp)
 
-    def then(self, other: Path, s_other: float, length: float) -> Path:
-        """This path, then ``length`` [m] of ``other`` from its station ``s_other`` on,
-        resampled at this path's ds (the join is a jump of the distance between this path's end
-        and that point: meant for paths that meet there)."""
-        n = max(int(math.ceil(length / self._ds)), 1)
-        u = s_other + self._ds * np.arange(1, n + 1)
-        xo, yo, po = other.pose(u)
-        ko = other.curvature(u)
-        po = po + 2.0 * math.pi * round((self._psi[-1] - po[0]) / (2.0 * math.pi))
-        s = np.concatenate([self._s, self._s[-1] + self._ds * np.arange(1, n + 1)])
-        return Path(s, np.concatenate([self._x, xo]), np.concatenate([self._y, yo]),
-                    np.concatenate([self._psi, po]), np.concatenate([self._kappa, ko]))
-
     def offset(self, d: float, ds: float | None = None) -> Path:
         """Parallel path at lateral offset ``d`` (left +): curvature kappa / (1 - d kappa)."""
         d = check_finite("offset d", d)

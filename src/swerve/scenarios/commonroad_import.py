@@ -23,13 +23,15 @@ objects. What becomes what, and the rules:
   swapped, and its own right neighbour lies further left) to the outermost ones; their outer
   bounds, as lateral offsets from the reference path, give the limits: the tightest over the
   mapped part of the stretch (the road is assumed to keep its last cross-section beyond it).
-- **Curvature.** The planner's constant road curvature is the mean over the stretch (heading
-  change / length). The road's own curvature, averaged over ``CURVATURE_WINDOW``, may depart
-  from it by at most ``dk_max = (1 - accel_margin) mu g / v0^2``: the references follow the
-  real road (:mod:`swerve.scenarios.run`), so the departure only adds ``v0^2 dk`` of lateral
-  acceleration the planner did not budget, and this keeps it inside the planner's grip reserve.
-  Beyond that bound, and for a stretch that touches an intersection
-  (``lanelet_network.intersections``), the scenario is refused: the planner models neither.
+- **Curvature.** The road's curvature varies: the planner plans in the road's own frame (a
+  manoeuvre is a lateral shift relative to the road), with the curvature at the ego car's
+  station (``swerve run`` updates it at each plan) and, for its curvature bound, the range of
+  the road's curvature averaged over ``CURVATURE_WINDOW`` over the stretch
+  (``RoadLimits.curvature_min`` / ``curvature_max``); the references follow the real road.
+  A road is refused only where that cannot hold (:func:`check_road_bounds`): a curvature at
+  or beyond the planner's budget ``accel_margin mu g / v0^2``, or |kappa| y beyond
+  ``KAPPA_Y_MAX``. A stretch that touches an intersection
+  (``lanelet_network.intersections``) is refused: the planner does not model one.
 - **Obstacles**: every obstacle of the file, ahead, alongside and behind, in every lane, is
   a track (:class:`swerve.obstacles.ObstacleTrack`, id = its CommonRoad id; road coordinates:
   gap from the ego front bumper at t = 0, centre offset). Its truth is its recorded motion
@@ -479,18 +481,41 @@ def _limits_and_curvature(net, chain, road: Path, stretch, v0: float, mu: float)
     s = np.arange(lo + h, max(hi - h, lo + h) + 1e-9, 1.0)
     _, _, pa = road.pose(s - h)
     _, _, pb = road.pose(s + h)
-    dk = float(np.max(np.abs((pb - pa) / CURVATURE_WINDOW - kappa)))
+    kw = (pb - pa) / CURVATURE_WINDOW
+    dk = float(np.max(np.abs(kw - kappa)))
+    k_lo, k_hi = float(min(np.min(kw), kappa)), float(max(np.max(kw), kappa))
+    left, right = float(np.min(left)), float(np.max(right))
+    check_road_bounds(k_lo, k_hi, left, right, v0, mu)
+    return RoadLimits(left=left, right=right, curvature=float(kappa), curvature_min=k_lo,
+                      curvature_max=k_hi), dk
+
+
+KAPPA_Y_MAX = 0.1
+"""Largest |kappa| y over the road (curvature times the farthest limit from the reference
+line): the planner's road frame is a small-offset one (a lane at offset y curves
+kappa / (1 - kappa y), and its stations pass 1 - kappa y times as fast), which holds to about
+this fraction; beyond it (a 10 m offset on a 100 m radius) a road is refused."""
+
+
+def check_road_bounds(k_lo: float, k_hi: float, left: float, right: float, v0: float,
+                      mu: float) -> None:
+    """Refuse a road where the planner's closed form cannot hold: a curvature the car cannot
+    follow at its speed within the planner's lateral-acceleration budget (no room left for a
+    manoeuvre), or beyond the small-offset road frame (``KAPPA_Y_MAX``)."""
     margin = {f.name: f.default for f in dataclasses.fields(PlannerConfig)}["accel_margin"]
-    dk_max = (1.0 - margin) * mu * G / (v0 * v0)
-    if dk > dk_max:
+    k_abs = max(abs(k_lo), abs(k_hi))
+    k_budget = margin * mu * G / (v0 * v0)
+    if k_abs >= k_budget:
         raise UnsupportedScenario(
-            f"road: its curvature departs by {dk:.2g} 1/m from its mean {kappa:.2g} 1/m over "
-            f"the {hi - lo:.0f} m the run uses (at most {dk_max:.2g} 1/m at {3.6 * v0:.0f} "
-            f"km/h): the planner assumes a constant curvature")
-    if abs(kappa) > 0.2:
-        raise UnsupportedScenario(f"road: mean curvature {kappa:.3g} 1/m (at most 0.2 1/m)")
-    return RoadLimits(left=float(np.min(left)), right=float(np.max(right)),
-                      curvature=float(kappa)), dk
+            f"road: its curvature reaches {k_abs:.3g} 1/m, at {3.6 * v0:.0f} km/h and mu {mu:g} "
+            f"at least the planner's whole budget rho_max = {k_budget:.3g} 1/m: no manoeuvre "
+            f"has room")
+    ky = k_abs * max(abs(left), abs(right))
+    if ky > KAPPA_Y_MAX:
+        raise UnsupportedScenario(
+            f"road: its curvature {k_abs:.3g} 1/m times its farthest limit "
+            f"{max(abs(left), abs(right)):.3g} m is {ky:.3g}, beyond the small-offset road frame "
+            f"of the planner (|kappa| y <= {KAPPA_Y_MAX:g})")
 
 
 def _stations(road: Path, ll) -> tuple[float, float]:

@@ -63,6 +63,9 @@ ROAD_BACK = 30.0
 """A TOML scenario's road path starts this far [m] behind the ego front bumper at t = 0."""
 BACK = 2.0
 """A new reference starts this far [m] behind the CoG (straight, so the CoG projects on it)."""
+CURVATURE_WINDOW_M = 10.0
+"""The road curvature the planner gets at the ego car's station is averaged over this [m]
+(the importer's ``CURVATURE_WINDOW``: a lanelet joint's kink is no curvature to plan on)."""
 DT_CONTROL = 0.01
 """The closed loop's control step [s] (:func:`swerve.sim.simulate`'s default)."""
 KNOT_DT = 0.01
@@ -242,6 +245,7 @@ class _Supervisor:
         self.braking = False
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
+        self.road_now = case.limits  # the planner's road where the ego car is
         self.first: PlanEvent | None = None
         self.trigger = case.scenario.planner.trigger or (
             "detection" if case.commonroad is None else "last-point")
@@ -280,7 +284,7 @@ class _Supervisor:
         seen late) or the obstacle cannot be braked to (oncoming)."""
         if not obs:
             return None
-        v, _ = plan_with_margin(lambda cfg: plan(ego, self.limits, obs, cfg), self.config,
+        v, _ = plan_with_margin(lambda cfg: plan(ego, self.road_now, obs, cfg), self.config,
                                 self.predict, ego.v)
         if isinstance(v, NoThreat) or v.critical is None:
             return None
@@ -304,10 +308,14 @@ class _Supervisor:
         veh = self.vehicle
         pr = self.road.project(out[0], out[1], self._s_road)
         self._s_road = pr.s
+        self.road_now = self._limits_at(pr.s + veh.cog_to_centre)
         s_front = pr.s + veh.cog_to_front - self.case.s_front0
         v = max(float(out[3]), 0.5)
         if self.active is not None:
-            y, psi, rho = self.active.verdict.path.state(t - self.active.t)
+            path = self.active.verdict.path
+            y, psi, rho = path.state(t - self.active.t)
+            # the plan's curvature relative to the road it was planned on, on the road here
+            rho += self.road_now.curvature - path.kappa
             rho_path = rho
         else:
             off = veh.cog_to_centre
@@ -326,6 +334,20 @@ class _Supervisor:
         a_brake = BrakeParams.cornering_limit(v, rho_path, self.config.mu, veh)
         return EgoState(v=v, y=y, psi=psi, rho=rho, length=veh.length, width=veh.width,
                         s=s_front, a_brake=a_brake)
+
+    def _limits_at(self, s: float) -> RoadLimits:
+        """The planner's road at road station s: the case's limits, with the road's curvature
+        there (averaged over ``CURVATURE_WINDOW_M``, within the case's range) on a road whose
+        curvature varies."""
+        if self.case.constant_curvature:
+            return self.limits
+        lo, hi = self.limits.curvature_range
+        h = 0.5 * CURVATURE_WINDOW_M
+        _, _, pa = self.road.pose_at(s - h)
+        _, _, pb = self.road.pose_at(s + h)
+        k = min(max((pb - pa) / CURVATURE_WINDOW_M, lo), hi)
+        return RoadLimits(left=self.limits.left, right=self.limits.right, curvature=k,
+                          curvature_min=lo, curvature_max=hi)
 
     def _obstacles(self, t: float, ego: EgoState) -> list[Obstacle]:
         return tracker_report(self.tracks, t, ego)
@@ -357,6 +379,7 @@ class _Supervisor:
             if self.braking:
                 return self._brake(m)
         obs = self._obstacles(t, ego)
+        self.replanner.road = self.road_now
         before = self.replanner.active
         watch = None
         if before is None and self.trigger == "last-point":
@@ -387,66 +410,39 @@ class _Supervisor:
         return 0.0
 
     def _reference(self, verdict: Avoid, m, tau: float = 0.0) -> Path:
-        """The CoG reference of a plan from ``tau`` after its planning instant (the latency),
-        starting at the CoG's projection on the current one: the manoeuvre on the road, then
-        the target lane itself (the road's parallel at the plan's final offset)."""
+        """The CoG reference of a plan from ``tau`` after its planning instant (the latency):
+        the plan itself in the road's own frame, then the target lane.
+
+        The plan is a lateral shift relative to the road (eq. 16): at time t its footprint
+        centre is at road station s_c(t) = s_c0 + v t with offset y(t) and heading psi(t) to
+        the road, so the CoG, cog_to_centre d behind it, is at (s_c - d cos psi, y - d sin psi).
+        Those road coordinates, through the road's Frenet frame, are the reference: its
+        curvature is the road's at each station, corrected for the offset (kappa / (1 - kappa
+        y)), plus the shift's, exactly, and once the manoeuvre is over it is the road's
+        parallel at the plan's final offset, so it cannot drift across the lanes."""
         p = verdict.path
-        t_m = max(p.t_finish - tau, 0.0) + 0.5  # the manoeuvre and a little of its tail
+        d = self.vehicle.cog_to_centre
+        t_m = max(p.t_finish - tau, 0.0)
         ts = np.arange(0.0, t_m + KNOT_DT, KNOT_DT)
-        # the plan's curvature relative to the road, and the CoG's offset from the centre line
-        # (footprint centre line less cog_to_centre x heading)
-        rel = np.asarray(p.rho(ts + tau)) - p.kappa
+        y = np.asarray(p.y(ts + tau))
         psi = np.asarray(p.psi(ts + tau))
-        y_cg = np.asarray(p.y(ts + tau)) - self.vehicle.cog_to_centre * psi
-        # the reference starts at the plan's own state, in the road frame: at the CoG's road
-        # station, the plan's offset and heading to the road (a first plan's are the measured
-        # ones, which the old lane's are not: the difference would stay in the reference as an
-        # offset and a heading error), BACK m behind the CoG, straight, so that the CoG
-        # projects inside the new path, not onto its straight extension
-        s_b = np.linspace(-BACK, 0.0, 9)[:-1]
-        xr, yr, p_road = self.road.pose_at(self._s_road)
-        p0 = p_road + float(psi[0])
-        xc, yc = xr - y_cg[0] * math.sin(p_road), yr + y_cg[0] * math.cos(p_road)
-        s_k = np.concatenate([s_b - s_b[0], BACK + p.v * ts])
-        # at offset y a lane parallel to the centre line curves kappa / (1 - kappa y), and its
-        # stations pass (1 - kappa y) times slower than the road's: the executed curvature is
-        # the plan's relative curvature plus that lane's (the planner's small-angle model; the
-        # cos(psi) of the exact Frenet equations is left to the target lane below)
-        if self.case.constant_curvature:
-            k_r = np.full_like(ts, self.limits.curvature)
-        else:  # the road's station along the plan, from its station rate
-            k0 = self.road.curvature(self._s_road + p.v * ts)
-            rate = 1.0 / (1.0 - k0 * y_cg)
-            s_road = self._s_road + np.concatenate([[0.0], np.cumsum(
-                0.5 * (rate[1:] + rate[:-1]) * np.diff(ts))]) * p.v
-            k_r = self.road.curvature(s_road)
-        rho = np.concatenate([np.zeros_like(s_b), rel + k_r / (1.0 - k_r * y_cg)])
-        start = dict(x0=xc - BACK * math.cos(p0), y0=yc - BACK * math.sin(p0), psi0=p0, ds=0.1)
-        man = Path.from_curvature(s_k, rho, **start)
-        # what the plan's small-angle model leaves out (0.5 mrad of heading, 4 cm of offset
-        # after a 3.5 m swerve on a 250 m radius) is taken out by two smooth curvature bumps
-        # over the manoeuvre (one Newton step on the end's offset and heading to the road), so
-        # that the reference ends parallel to the road at the plan's final offset
-        y_end = float(y_cg[-1])
-        sig = s_k[len(s_b):] - BACK
-        L = max(float(sig[-1]), 1e-6)
-        b = np.zeros((2, s_k.shape[0]))
-        b[0, len(s_b):] = np.sin(np.pi * sig / L) ** 2
-        b[1, len(s_b):] = np.sin(2.0 * np.pi * sig / L) * np.sin(np.pi * sig / L)
-        # small-angle effect of each bump on the end heading (its integral) and offset
-        J = np.array([[np.trapezoid(bi[len(s_b):], sig) for bi in b],
-                      [np.trapezoid(bi[len(s_b):] * (L - sig), sig) for bi in b]])
-        x_e, y_e, p_e = man.pose_at(man.s[-1])
-        pr = self.road.project(x_e, y_e, self._s_road)
-        miss = np.array([-math.remainder(p_e - pr.psi_path, 2.0 * math.pi), y_end - pr.e])
-        if np.all(np.isfinite(miss)) and abs(np.linalg.det(J)) > 1e-12:
-            man = Path.from_curvature(s_k, rho + np.linalg.solve(J, miss) @ b, **start)
-        # then the target lane itself, from where the manoeuvre ends
-        x_e, y_e, _ = man.pose_at(man.s[-1])
-        lane = self.road.offset(y_end)
-        u0 = lane.project(x_e, y_e).s
+        s_c0 = self._s_road + d  # the centre's road station now (the CoG's plus d)
+        s_cg = s_c0 + p.v * ts - d * np.cos(psi)
+        y_cg = y - d * np.sin(psi)
+        # BACK m before the CoG on the CoG curve's own initial slope and bend (the quadratic
+        # through its first points: the CoG path's heading is not the centre's), so that the
+        # CoG projects inside the new path and the curvature is continuous at it; then the
+        # manoeuvre, then the target lane at its final offset
+        s_b = s_cg[0] + np.linspace(-BACK, 0.0, 9)[:-1]
+        q = np.polyfit(s_cg[:3] - s_cg[0], y_cg[:3], 2)
+        y_b = np.polyval(q, s_b - s_cg[0])
         tail = max(self.v0 * self.case.duration, 50.0) + 100.0
-        return man.then(lane, u0, min(tail, lane.s[-1] - u0 - 0.1))
+        s_end = min(s_cg[-1] + tail, float(self.road.s[-1]) - 0.1)
+        s_t = np.arange(s_cg[-1] + ROAD_KNOT_DS, s_end, ROAD_KNOT_DS)
+        s_all = np.concatenate([s_b, s_cg, s_t])
+        y_all = np.concatenate([y_b, y_cg, np.full_like(s_t, y_cg[-1])])
+        x, yw = self.road.from_frenet(s_all, y_all)
+        return Path.from_waypoints(x, yw, ds=0.1)
 
 
 SupervisorFactory = Callable[..., object]

@@ -355,15 +355,18 @@ def test_refused_without_a_lanelet_under_the_ego(tmp_path):
                      "(35.10, 20.00)")
 
 
-def test_refused_at_an_intersection(tmp_path):
+def test_straight_through_an_intersection_plans_and_a_turn_is_refused(tmp_path):
     inter = ('<intersection id="100"><incoming id="101"><incomingLanelet ref="1"/>'
-             '<successorsStraight ref="3"/></incoming></intersection>\n  <planningProblem')
-    bad = _modified(tmp_path, DEU, "<planningProblem", inter)
-    sc, _ = _read(bad)
+             '<successors{kind} ref="3"/></incoming></intersection>\n  <planningProblem')
+    straight = _modified(tmp_path, DEU, "<planningProblem", inter.format(kind="Straight"))
+    sc, _ = _read(straight)
     assert len(sc.lanelet_network.intersections) == 1
-    _one_line_exit_2(runner.invoke(app, ["run", str(bad)]), "intersection 100")
+    case = load_commonroad(straight)
+    assert case.summary_extra["commonroad"]["route"]["intersections_crossed"] == [100]
+    turn = _modified(tmp_path, DEU, "<planningProblem", inter.format(kind="Left"))
+    _one_line_exit_2(runner.invoke(app, ["run", str(turn)]), "turns left inside intersection 100")
     with pytest.raises(UnsupportedScenario):
-        load_commonroad(bad)
+        load_commonroad(turn)
 
 
 def test_a_road_of_varying_curvature_plans_with_its_range():

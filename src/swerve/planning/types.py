@@ -145,6 +145,36 @@ class RoadLimits:
         return float(self._row[3]), float(self._row[4])
 
 
+KAPPA_Y_MAX = 0.1
+"""Largest |kappa| y over the road (curvature times the farthest limit from the reference
+line): the planner's road frame is a small-offset one (a lane at offset y curves
+kappa / (1 - kappa y), and its stations pass 1 - kappa y times as fast: the reference swerve
+run builds maps the plan through the road's frame exactly, but the planner times a moving
+obstacle on the reference line's stations), which holds to about this fraction; beyond it (a
+10 m offset on a 100 m radius) a road is refused."""
+
+
+def road_frame_violation(k_lo: float, k_hi: float, left: float, right: float, v0: float,
+                         mu: float, accel_margin: float | None = None) -> str | None:
+    """Why the planner's closed form cannot hold on this road, or None: a curvature the car
+    cannot follow at ``v0`` within the planner's lateral-acceleration budget (no room left for
+    a manoeuvre), or beyond the small-offset road frame (``KAPPA_Y_MAX``)."""
+    if accel_margin is None:  # the planner's default
+        accel_margin = PlannerConfig.__dataclass_fields__["accel_margin"].default
+    k_abs = max(abs(k_lo), abs(k_hi))
+    k_budget = accel_margin * mu * kn.G / (v0 * v0)
+    if k_abs >= k_budget:
+        return (f"its curvature reaches {k_abs:.3g} 1/m, at {3.6 * v0:.0f} km/h and mu {mu:g} "
+                f"at least the planner's whole budget rho_max = {k_budget:.3g} 1/m: no "
+                f"manoeuvre has room")
+    y_far = max(abs(left), abs(right))
+    if k_abs * y_far > KAPPA_Y_MAX:
+        return (f"its curvature {k_abs:.3g} 1/m times its farthest limit {y_far:.3g} m is "
+                f"{k_abs * y_far:.3g}, beyond the small-offset road frame of the planner "
+                f"(|kappa| y <= {KAPPA_Y_MAX:g})")
+    return None
+
+
 Y_SAFE_MAX = 5.0
 """Largest ``PlannerConfig.y_safe`` [m]."""
 EDGE_MARGIN_MAX = 5.0

@@ -8,11 +8,13 @@ objects. What becomes what, and the rules:
   written as an ST solution starts at the planning problem's initial state. ``orientation`` is
   the heading, ``velocity`` the speed (``speed_kmh`` overrides it); the front bumper is
   ``cog_to_front`` ahead of the CoG along the heading. Side slip and yaw rate are not carried
-  over (the plant starts in straight running). Interval-valued states take their midpoint.
+  over: on a curved lane the run starts in steady cornering (``[ego] steady_cornering``; the
+  recorded orientation is then the CoG's course). Interval-valued states take their midpoint.
 - **Road.** The ego lanelet is the lanelet under the ego CoG whose direction is closest to the
   ego heading (none: :class:`UnsupportedScenario`). Its centre line, joined with its
-  predecessors behind and successors ahead (at a fork the one whose heading changes least),
-  continues straight where the map ends; it becomes a world-frame :class:`swerve.road.Path`
+  predecessors behind and successors ahead (at a fork the one on the route to the planning
+  problem's goal lanelet where it has one, :func:`goal_lanelets`, else the one whose heading
+  changes least: straight on), continues straight where the map ends; it becomes a world-frame :class:`swerve.road.Path`
   (cubic spline, ds 0.1 m) starting ``ROAD_BACK`` m behind the ego front bumper, so that the
   bumper's station ``s_front0`` (CoG station + ``cog_to_front``) is about ``ROAD_BACK``. The ego
   keeps its lateral offset at t = 0; its heading relative to the lane is the heading offset.
@@ -30,8 +32,11 @@ objects. What becomes what, and the rules:
   (``RoadLimits.curvature_min`` / ``curvature_max``); the references follow the real road.
   A road is refused only where that cannot hold (:func:`check_road_bounds`): a curvature at
   or beyond the planner's budget ``accel_margin mu g / v0^2``, or |kappa| y beyond
-  ``KAPPA_Y_MAX``. A stretch that touches an intersection
-  (``lanelet_network.intersections``) is refused: the planner does not model one.
+  ``KAPPA_Y_MAX``.
+- **Junctions.** A route through an intersection plans on the chain's corridor (the chain
+  and its neighbours); crossing and oncoming traffic are obstacles like any other. Only a
+  route that turns inside one (its lanelet an incoming's left or right successor) is refused,
+  saying so; ``commonroad.route`` in the summary names the intersections crossed.
 - **Obstacles**: every obstacle of the file, ahead, alongside and behind, in every lane, is
   a track (:class:`swerve.obstacles.ObstacleTrack`, id = its CommonRoad id; road coordinates:
   gap from the ego front bumper at t = 0, centre offset). Its truth is its recorded motion
@@ -63,7 +68,6 @@ objects. What becomes what, and the rules:
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 from collections.abc import Sequence
@@ -74,8 +78,9 @@ import numpy as np
 
 from swerve.errors import ScenarioError, check_range
 from swerve.obstacles import MotionChange, ObstacleTrack, TrackSamples, road_box
-from swerve.planning import PlannerConfig, RoadLimits
+from swerve.planning import RoadLimits
 from swerve.planning.peers.base import CommonRoadCase
+from swerve.planning.types import road_frame_violation
 from swerve.road import Path
 from swerve.scenarios.run import ROAD_BACK, Case
 from swerve.scenarios.schema import (
@@ -88,7 +93,6 @@ from swerve.scenarios.schema import (
     ScenarioMeta,
     VehicleTable,
 )
-from swerve.vehicle.params import G
 
 REPLAN_SPEED_TOL = 0.3
 """A predicted velocity departing this much [m/s] from the track's is a motion change."""
@@ -225,8 +229,10 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
     cog = pos  # CommonRoad's ST reference point
     ego_ll = _ego_lanelet(net, cog, psi)
     t_max = duration_s if duration_s is not None else MAX_DURATION_S
+    goals = goal_lanelets(net, pp)
+    route = _route(net, ego_ll, goals)
     road, chain, s_front0, y_off, dpsi, beyond_map, map_start = _road(
-        net, ego_ll, cog, psi, veh, v0 * t_max + 250.0)
+        net, ego_ll, cog, psi, veh, v0 * t_max + 250.0, route)
     s_rear0 = s_front0 - veh.length
     if not file_obstacles:
         for o in list(scenario.static_obstacles) + list(scenario.dynamic_obstacles):
@@ -249,7 +255,7 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
         # road, or where the recording ends (``Case.map_end``, ``Case.recording_end``)
         duration = MAX_DURATION_S
         stretch = (s_rear0, min(s_front0 + v0 * duration, max(beyond_map, s_front0 + 1.0)))
-    _check_intersections(net, chain, road, stretch)
+    crossed = _check_intersections(net, chain, road, stretch)
     limits, dk = _limits_and_curvature(net, chain, road, stretch, v0, mu)
     if not limits.right + 0.5 * veh.width <= y_off <= limits.left - 0.5 * veh.width:
         raise UnsupportedScenario(
@@ -268,6 +274,10 @@ def case_from_commonroad(scenario, planning_problems, *, source: str = "",
             "ego_lanelet_id": int(ego_ll.lanelet_id),
             "road_curvature_1pm": limits.curvature,
             "road_curvature_departure_1pm": dk,
+            "road_curvature_range_1pm": list(limits.curvature_range),
+            "route": {"goal_lanelet_ids": sorted(goals), "follows_goal": bool(route),
+                      "lanelet_ids": [int(ll.lanelet_id) for ll in chain],
+                      "intersections_crossed": crossed},
             "road_beyond_map_m": max(0.0, stretch[1] - beyond_map),
             "map_ahead_m": beyond_map - s_front0,  # mapped road ahead of the ego front at t = 0
             "injected_obstacle_ids": injected_ids,
@@ -376,15 +386,63 @@ def _pick(net, ids, ref_heading: float, forward: bool):
     return best
 
 
-def _chain(net, ego_ll, back: float, ahead: float):
-    """Lanelets from behind the ego lanelet to ahead of it, at least ``back``/``ahead`` m."""
+def _route(net, ego_ll, goal_ids: set[int], max_hops: int = 200) -> set[int]:
+    """Lanelet ids of the shortest successor chain from the ego lanelet to a goal lanelet
+    (breadth first), or the empty set when no goal is reachable."""
+    if not goal_ids:
+        return set()
+    parent = {ego_ll.lanelet_id: None}
+    frontier = [ego_ll.lanelet_id]
+    for _ in range(max_hops):
+        nxt = []
+        for i in frontier:
+            if i in goal_ids:
+                out = set()
+                while i is not None:
+                    out.add(i)
+                    i = parent[i]
+                return out
+            for j in net.find_lanelet_by_id(i).successor or ():
+                if j not in parent:
+                    parent[j] = i
+                    nxt.append(j)
+        if not nxt:
+            break
+        frontier = nxt
+    return set()
+
+
+def goal_lanelets(net, pp) -> set[int]:
+    """The planning problem's goal lanelets: those it names, else those under its goal
+    positions' centres (empty when the goal has no position)."""
+    ids: set[int] = set()
+    named = getattr(pp.goal, "lanelets_of_goal_position", None) or {}
+    for v in named.values():
+        ids.update(int(i) for i in v)
+    if ids:
+        return ids
+    for st in pp.goal.state_list:
+        pos = getattr(st, "position", None)
+        c = getattr(pos, "center", None)
+        if c is None:
+            continue
+        for found in net.find_lanelet_by_position([np.asarray(c, dtype=float)]):
+            ids.update(int(i) for i in found)
+    return ids
+
+
+def _chain(net, ego_ll, back: float, ahead: float, route: set[int] | None = None):
+    """Lanelets from behind the ego lanelet to ahead of it, at least ``back``/``ahead`` m: at a
+    fork the successor on ``route`` (towards the goal), else the one going straight on."""
     chain = [ego_ll]
     seen = {ego_ll.lanelet_id}
     length = float(np.sum(np.hypot(*np.diff(ego_ll.center_vertices, axis=0).T)))
     got = length
     cur = ego_ll
     while got < ahead + length and cur.successor:
-        nxt = _pick(net, cur.successor, float(_heading(cur.center_vertices)[-1]), True)
+        on_route = [i for i in cur.successor if route and i in route]
+        nxt = _pick(net, on_route or cur.successor,
+                    float(_heading(cur.center_vertices)[-1]), True)
         if nxt is None or nxt.lanelet_id in seen:
             break
         seen.add(nxt.lanelet_id)
@@ -403,10 +461,10 @@ def _chain(net, ego_ll, back: float, ahead: float):
     return chain
 
 
-def _road(net, ego_ll, cog, psi, veh, ahead: float):
+def _road(net, ego_ll, cog, psi, veh, ahead: float, route: set[int] | None = None):
     """(road, chain, s_front0, lateral offset, heading offset, stations where the map ends and
     where it starts)."""
-    chain = _chain(net, ego_ll, ROAD_BACK + 50.0, ahead)
+    chain = _chain(net, ego_ll, ROAD_BACK + 50.0, ahead, route)
     pts = [chain[0].center_vertices]
     for ll in chain[1:]:
         c = ll.center_vertices
@@ -490,32 +548,13 @@ def _limits_and_curvature(net, chain, road: Path, stretch, v0: float, mu: float)
                       curvature_max=k_hi), dk
 
 
-KAPPA_Y_MAX = 0.1
-"""Largest |kappa| y over the road (curvature times the farthest limit from the reference
-line): the planner's road frame is a small-offset one (a lane at offset y curves
-kappa / (1 - kappa y), and its stations pass 1 - kappa y times as fast), which holds to about
-this fraction; beyond it (a 10 m offset on a 100 m radius) a road is refused."""
-
-
 def check_road_bounds(k_lo: float, k_hi: float, left: float, right: float, v0: float,
                       mu: float) -> None:
-    """Refuse a road where the planner's closed form cannot hold: a curvature the car cannot
-    follow at its speed within the planner's lateral-acceleration budget (no room left for a
-    manoeuvre), or beyond the small-offset road frame (``KAPPA_Y_MAX``)."""
-    margin = {f.name: f.default for f in dataclasses.fields(PlannerConfig)}["accel_margin"]
-    k_abs = max(abs(k_lo), abs(k_hi))
-    k_budget = margin * mu * G / (v0 * v0)
-    if k_abs >= k_budget:
-        raise UnsupportedScenario(
-            f"road: its curvature reaches {k_abs:.3g} 1/m, at {3.6 * v0:.0f} km/h and mu {mu:g} "
-            f"at least the planner's whole budget rho_max = {k_budget:.3g} 1/m: no manoeuvre "
-            f"has room")
-    ky = k_abs * max(abs(left), abs(right))
-    if ky > KAPPA_Y_MAX:
-        raise UnsupportedScenario(
-            f"road: its curvature {k_abs:.3g} 1/m times its farthest limit "
-            f"{max(abs(left), abs(right)):.3g} m is {ky:.3g}, beyond the small-offset road frame "
-            f"of the planner (|kappa| y <= {KAPPA_Y_MAX:g})")
+    """Refuse a road where the planner's closed form cannot hold
+    (:func:`swerve.planning.types.road_frame_violation`)."""
+    why = road_frame_violation(k_lo, k_hi, left, right, v0, mu)
+    if why is not None:
+        raise UnsupportedScenario(f"road: {why}")
 
 
 def _stations(road: Path, ll) -> tuple[float, float]:
@@ -524,35 +563,36 @@ def _stations(road: Path, ll) -> tuple[float, float]:
     return float(s[0]), float(s[1])
 
 
-def _check_intersections(net, chain, road: Path, stretch) -> None:
-    """Refuse a stretch that enters an intersection (the planner does not model them)."""
-    inside: dict[int, int] = {}
-    incoming: dict[int, int] = {}
+def _check_intersections(net, chain, road: Path, stretch) -> list[int]:
+    """The intersections the route runs straight through (ids); refuse a route that turns
+    inside one (the planner plans a lateral shift on a lane that goes on, not a turn)."""
+    turn: dict[int, tuple[int, str]] = {}
+    through: dict[int, int] = {}
     for inter in net.intersections:
         for inc in inter.incomings:
-            for i in (inc.successors_right or set()) | (inc.successors_straight or set()) | (
-                    inc.successors_left or set()):
-                inside[i] = inter.intersection_id
-            for i in inc.incoming_lanelets or set():
-                incoming[i] = inter.intersection_id
+            for kind in ("left", "right"):
+                for i in getattr(inc, f"successors_{kind}") or set():
+                    turn[i] = (inter.intersection_id, kind)
+            for i in (inc.successors_straight or set()) | (inc.incoming_lanelets or set()):
+                through[i] = inter.intersection_id
         for i in inter.crossings or set():
-            inside[i] = inter.intersection_id
-    if not inside and not incoming:
-        return
+            through[i] = inter.intersection_id
     lo, hi = stretch
+    crossed: list[int] = []
     for ll in chain:
         a, b = _stations(road, ll)
         if b < lo or a > hi:
             continue
-        near = [ll] + [n for n in (_neighbour(net, ll, "left"), _neighbour(net, ll, "right"))
-                       if n is not None]
-        for n in near:
-            i = n.lanelet_id
-            if i in inside or (i in incoming and b <= hi):
-                raise UnsupportedScenario(
-                    f"road: lanelet {i} belongs to intersection "
-                    f"{inside.get(i, incoming.get(i))} within the {hi - lo:.0f} m the run "
-                    f"uses: the planner does not model intersections")
+        i = ll.lanelet_id
+        if i in turn:
+            inter, kind = turn[i]
+            raise UnsupportedScenario(
+                f"road: the route turns {kind} inside intersection {inter} (lanelet {i}) "
+                f"within the {hi - lo:.0f} m the run uses: the planner plans a lateral shift "
+                f"on a lane that goes on, not a turn")
+        if i in through and through[i] not in crossed:
+            crossed.append(through[i])
+    return crossed
 
 
 # --- obstacles ---------------------------------------------------------------------------

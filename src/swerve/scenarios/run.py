@@ -35,6 +35,7 @@ from swerve.control.design import design_cpc
 from swerve.control.design.steering import curvature_lock_limit, curvature_rate_limit
 from swerve.control.design.tracking import tracking_model
 from swerve.control.trackers import DEFAULT_TRACKER, tracker
+from swerve.errors import ScenarioError
 from swerve.obstacles import MotionChange, ObstacleTrack, road_box
 from swerve.planning import (
     Avoid,
@@ -49,6 +50,7 @@ from swerve.planning import (
 )
 from swerve.planning.margin import MARGIN_TOL, plan_with_margin
 from swerve.planning.peers.base import CommonRoadCase
+from swerve.planning.types import road_frame_violation
 from swerve.road import Path
 from swerve.scenarios.schema import Scenario
 from swerve.sim import simulate
@@ -196,15 +198,18 @@ def tracker_report(tracks, t: float, ego: EgoState) -> list[Obstacle]:
     return obs
 
 
-def road_path(curvature: float, length: float) -> Path:
-    """The ego lane's centre line, through the origin with heading 0 at s = ROAD_BACK."""
+def road_path(curvature: float, length: float, knots=None) -> Path:
+    """The ego lane's centre line, through the origin with heading 0 at s = ROAD_BACK: of
+    constant ``curvature``, or of the piecewise-linear curvature ``knots`` = (stations,
+    curvatures) whose first ROAD_BACK m have ``curvature``."""
     k = curvature
     if k == 0.0:
         x0, y0, p0 = -ROAD_BACK, 0.0, 0.0
     else:
         p0 = -k * ROAD_BACK
         x0, y0 = math.sin(p0) / k, (1.0 - math.cos(p0)) / k
-    return Path.from_curvature([0.0, length], [k, k], x0=x0, y0=y0, psi0=p0, ds=0.1)
+    s_k, k_k = ([0.0, length], [k, k]) if knots is None else knots
+    return Path.from_curvature(s_k, k_k, x0=x0, y0=y0, psi0=p0, ds=0.1)
 
 
 def tracks_of(sc: Scenario) -> list[ObstacleTrack]:
@@ -221,12 +226,32 @@ def tracks_of(sc: Scenario) -> list[ObstacleTrack]:
 
 
 def case_from_scenario(sc: Scenario) -> Case:
-    """The case of a TOML scenario: a constant-curvature road ROAD_BACK m behind the bumper."""
-    road = road_path(sc.road.curvature_1pm, ROAD_BACK + sc.v0 * sc.scenario.duration_s + 250.0)
-    limits = RoadLimits(left=sc.road.left_limit_m, right=sc.road.right_limit_m,
-                        curvature=sc.road.curvature_1pm)
+    """The case of a TOML scenario: its road from ROAD_BACK m behind the bumper, of constant
+    curvature or of ``[[road.segment]]``s joined by clothoids."""
+    length = ROAD_BACK + sc.v0 * sc.scenario.duration_s + 250.0
+    s_k, k_k = sc.road.curvature_knots()
+    k0 = k_k[0]
+    constant = all(k == k0 for k in k_k)
+    if constant:
+        road = road_path(k0, length)
+    else:
+        # the first segment's curvature behind the bumper, the last's beyond the segments
+        s_k = [0.0] + [ROAD_BACK + s for s in s_k]
+        k_k = [k0] + list(k_k)
+        if s_k[-1] < length:
+            s_k.append(length)
+            k_k.append(k_k[-1])
+        road = road_path(k0, length, knots=(s_k, k_k))
+    lo, hi = min(k_k), max(k_k)
+    why = road_frame_violation(lo, hi, sc.road.left_limit_m, sc.road.right_limit_m, sc.v0,
+                               sc.road.friction)
+    if why is not None:
+        raise ScenarioError(f"road: {why}")
+    limits = RoadLimits(left=sc.road.left_limit_m, right=sc.road.right_limit_m, curvature=k0,
+                        curvature_min=lo, curvature_max=hi)
     return Case(scenario=sc, road=road, s_front0=ROAD_BACK, limits=limits,
-                tracks=tuple(tracks_of(sc)), lateral_offset=sc.ego.lateral_offset_m)
+                tracks=tuple(tracks_of(sc)), lateral_offset=sc.ego.lateral_offset_m,
+                constant_curvature=constant)
 
 
 class _Supervisor:

@@ -85,19 +85,58 @@ class ActuatorTable(_Strict):
     delay_s: float = Field(0.06, ge=0.0, le=1.0)
 
 
+class RoadSegment(_Strict):
+    """``[[road.segment]]``: a stretch of constant curvature (left +)."""
+
+    length_m: float = Field(gt=0.0, le=100_000.0)
+    curvature_1pm: float = Field(ge=-0.2, le=0.2)
+
+
 class RoadTable(_Strict):
-    """``[road]``: friction, roadway edges (lateral positions, left positive), curvature."""
+    """``[road]``: friction, roadway edges (lateral positions, left positive), curvature:
+    ``curvature_1pm`` (constant), or ``[[road.segment]]`` (``length_m``, ``curvature_1pm``)
+    from the ego front bumper at t = 0 on, joined by clothoids of ``clothoid_length_m``
+    centred on each joint, the first segment's curvature also behind the car and the last's
+    beyond it; giving both is an input error."""
 
     friction: float = Field(0.9, gt=0.0, le=1.5)
     left_limit_m: float = 5.25
     right_limit_m: float = -1.75
     curvature_1pm: float = Field(0.0, ge=-0.2, le=0.2)
+    segment: list[RoadSegment] | None = Field(None, min_length=1, max_length=1000)
+    clothoid_length_m: float = Field(30.0, ge=0.0, le=1000.0)
 
     @model_validator(mode="after")
     def _limits(self) -> RoadTable:
         if not self.left_limit_m > self.right_limit_m:
             raise ValueError("road.left_limit_m must be greater than road.right_limit_m")
+        if self.segment is not None and "curvature_1pm" in self.model_fields_set:
+            raise ValueError("road: give road.curvature_1pm (a constant curvature) or "
+                             "[[road.segment]], not both")
+        if self.segment is not None:
+            for i, (a, b) in enumerate(zip(self.segment[:-1], self.segment[1:], strict=True)):
+                if 0.5 * self.clothoid_length_m > min(a.length_m, b.length_m):
+                    raise ValueError(
+                        f"road.segment[{i}] and road.segment[{i + 1}]: road.clothoid_length_m "
+                        f"({self.clothoid_length_m:g} m) is centred on their joint, so half of "
+                        f"it must fit in each (lengths {a.length_m:g} and {b.length_m:g} m)")
         return self
+
+    def curvature_knots(self) -> tuple[list[float], list[float]]:
+        """(stations from the ego front bumper [m], curvatures [1/m]) of the road's
+        piecewise-linear curvature (clothoids are linear in s); constant beyond the ends."""
+        if self.segment is None:
+            return [0.0], [self.curvature_1pm]
+        s, k = [0.0], [self.segment[0].curvature_1pm]
+        at = 0.0
+        h = 0.5 * self.clothoid_length_m
+        for a, b in zip(self.segment[:-1], self.segment[1:], strict=True):
+            at += a.length_m
+            s += [at - h, at + h]
+            k += [a.curvature_1pm, b.curvature_1pm]
+        s.append(at + self.segment[-1].length_m)
+        k.append(self.segment[-1].curvature_1pm)
+        return s, k
 
 
 class EgoTable(_Strict):

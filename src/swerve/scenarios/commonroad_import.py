@@ -16,8 +16,9 @@ objects. What becomes what, and the rules:
   problem's goal lanelet where it has one, :func:`goal_lanelets`, else the one whose heading
   changes least: straight on), continues straight where the map ends; it becomes a
   world-frame :class:`swerve.road.Path` (cubic spline, ds 0.1 m) starting ``ROAD_BACK`` m
-  behind the ego front bumper, so that the bumper's station ``s_front0`` (CoG station + ``cog_to_front``) is about ``ROAD_BACK``. The ego
-  keeps its lateral offset at t = 0; its heading relative to the lane is the heading offset.
+  behind the ego front bumper, so that the bumper's station ``s_front0`` (CoG station +
+  ``cog_to_front``) is about ``ROAD_BACK``. The ego keeps its lateral offset at t = 0; its
+  heading relative to the lane is the heading offset.
 - **Stretch.** The road the run uses: from the ego's rear at t = 0 to where its front bumper is
   at the end of the run at its initial speed.
 - **Limits.** From each lanelet of the chain, the adjacent lanelets are walked left and right

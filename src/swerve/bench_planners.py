@@ -34,9 +34,10 @@ PEER_REPLAN_S = 0.1
 """Receding-horizon period [s] of the peers (10 Hz, a usual rate for an NMPC or lattice)."""
 INJECTED_SPEEDS_KMH = (60.0, 90.0)
 INJECTED_GAPS_M = (40.0, 60.0)
-INJECTION_FILES = ("ZAM_Tutorial-1_1_T-1.xml", "ZAM_Over-1_1.xml")
-"""Files that get injected obstacles (straight two-lane roads with room to swerve)."""
-BUILTIN_CASES = ("paper-scenario-1", "paper-scenario-2", "paper-fig20")
+INJECTION_FILES = ("ZAM_Tutorial-1_1_T-1.xml", "ZAM_Over-1_1.xml", "DEU_A9-3_1_T-1.xml")
+"""Files that get injected obstacles (two-lane roads with room to swerve, and the A9's
+motorway of varying curvature with its recorded traffic)."""
+BUILTIN_CASES = ("paper-scenario-1", "paper-scenario-2", "paper-fig20", "s-bend")
 
 
 @dataclass(frozen=True)

@@ -63,7 +63,7 @@ from swerve.scenarios.schema import Scenario  # noqa: E402
 
 pytestmark = pytest.mark.commonroad
 
-BUILTINS = ("paper-scenario-1", "paper-scenario-2", "paper-fig20")
+BUILTINS = ("paper-scenario-1", "paper-scenario-2", "paper-fig20", "s-bend")
 SWERVE_STEP = 0.0025  # swerve's own footprint check runs on a 2.5 ms grid (4x the log rate)
 ORACLE_BUDGET_S = 0.5  # per run, for a benchmark of dozens of runs
 XML_PRECISION = 0.5e-6 * math.sqrt(2)  # the scenario XML is written with 6 decimals

@@ -158,7 +158,11 @@ def test_invalid_file_exits_2_with_one_line(tmp_path):
 def test_scenarios_lists_the_builtins():
     res = runner.invoke(app, ["scenarios"])
     assert res.exit_code == 0
-    assert len([ln for ln in res.stdout.splitlines() if ln.strip()]) == 3
+    from swerve.scenarios.builtin import builtin_names
+
+    names = builtin_names()
+    assert {"paper-scenario-1", "paper-scenario-2", "paper-fig20", "s-bend"} <= set(names)
+    assert len([ln for ln in res.stdout.splitlines() if ln.strip()]) == len(names)
 
 
 def test_curved_road_run_in_one_cartesian_frame():

@@ -11,12 +11,11 @@ rotation by the road's turn over the front overhang on a curved one). A CommonRo
 becomes one with :func:`swerve.scenarios.commonroad_import.load_commonroad`: its own road, its
 outputs in the scenario's Cartesian frame.
 The controller tracks a reference path for its CoG: the lane at the initial offset until a plan
-replaces it; each plan's curvature (closed form, eq. 15) becomes a new reference that starts at
-the plan's own state (offset and heading to the road at the CoG's station), and whose
-curvature is the plan's relative curvature plus that of the lane at the plan's offset,
-kappa / (1 - kappa y), with kappa the road's own curvature at each station (a CommonRoad road
-need not be of constant curvature); once the manoeuvre is over the reference is the target
-lane itself, the road's parallel, so it cannot drift across the lanes.
+replaces it; each plan (closed form, eq. 15-16: a lateral shift relative to the road) becomes a
+new reference, the plan mapped through the road's own Frenet frame from its state at the CoG's
+station: its curvature is the road's at each station (a road's curvature may vary), corrected
+for the offset (kappa / (1 - kappa y)), plus the shift's, and once the manoeuvre is over it is
+the target lane itself, the road's parallel, so it cannot drift across the lanes.
 The run's outcome is judged on what was *executed*: the ego footprint against every obstacle
 footprint (:mod:`swerve.sim.clearance`), whatever was planned.
 """

@@ -848,7 +848,11 @@ def _band(segs, n, v, t1, t2, t_mono, pm_loc):
     if t1 >= t_mono:
         y1, _, _ = state_at(segs, n, v, t1)
         y2, _, _ = state_at(segs, n, v, t2)
-        return min(y1, y2), max(y1, y2), pm_loc
+        # the heading bound over [t1, t2] itself (closed form), not only the caller's cap:
+        # with the cap alone a path judged in its mirrored frame (psi >= 0, the monotone
+        # shortcut) was judged more harshly than in its own (no shortcut, exact envelope)
+        pmin, pmax = psi_minmax(segs, n, v, t1, t2)
+        return min(y1, y2), max(y1, y2), min(pm_loc, max(abs(pmin), abs(pmax)))
     return envelope(segs, n, v, t1, t2)
 
 

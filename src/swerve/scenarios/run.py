@@ -53,6 +53,7 @@ from swerve.planning.types import road_frame_violation
 from swerve.road import Path
 from swerve.scenarios.schema import Scenario
 from swerve.sim import simulate
+from swerve.sim.braking import braking_deceleration
 from swerve.sim.clearance import collisions, densify, footprint_clearance, rectangles
 from swerve.sim.result import SimResult
 from swerve.vehicle import ActuatorParams, make_plant
@@ -270,6 +271,9 @@ class _Supervisor:
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
         self.road_now = case.limits  # the planner's road where the ego car is
+        # full braking as the car delivers it (:func:`swerve.sim.braking.braking_deceleration`,
+        # set by run_case once the plant exists); mu g until then
+        self.a_brake_car = math.inf
         self.first: PlanEvent | None = None
         self.trigger = case.scenario.planner.trigger or (
             "detection" if case.commonroad is None else "last-point")
@@ -355,7 +359,8 @@ class _Supervisor:
             rho_path = float(self.road.curvature_at(pr.s))  # the lane the brake keeps to
         # what full braking would deliver now on this path: the planner's braking predictions
         # use the same cornering-limited deceleration the brake request below executes
-        a_brake = BrakeParams.cornering_limit(v, rho_path, self.config.mu, veh)
+        a_brake = min(BrakeParams.cornering_limit(v, rho_path, self.config.mu, veh),
+                      self.a_brake_car)
         return EgoState(v=v, y=y, psi=psi, rho=rho, length=veh.length, width=veh.width,
                         s=s_front, a_brake=a_brake)
 
@@ -534,6 +539,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     else:
         sup = supervisor_factory(case, vehicle, design, config, ctrl)
     pl = make_plant(plant or sc.plant.model, vehicle, act, mu=mu)
+    if isinstance(sup, _Supervisor):  # the planner's braking is what this car's brakes deliver
+        sup.a_brake_car = braking_deceleration(pl)
 
     def hook(t, out, m):
         if progress is not None:
@@ -775,6 +782,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                               if e.verdict is None or isinstance(e.verdict, Avoid | Brake)) - 1),
         "plan_latency_us": {"median": statistics.median(lat) if lat else None,
                             "max": max(lat) if lat else None},
+        "braking_deceleration_mps2": _num(getattr(sup, "a_brake_car", None)),
         "planner_latency_ms": (None if getattr(sup, "latency_s", None) is None
                                else 1000.0 * sup.latency_s),
         "warnings": _warnings(sup, lat, needs) + _slip_warning(metrics.peak_beta_deg),

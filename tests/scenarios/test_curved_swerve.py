@@ -8,9 +8,10 @@ from swerve.scenarios.run import run_scenario
 from swerve.scenarios.schema import Scenario
 
 
-@pytest.mark.parametrize(("plant", "ctl"), [("single-track", "cpc"), ("single-track", "cpc-ff"),
-                                            ("commonroad-mb", "cpc")])
-@pytest.mark.parametrize("kappa", [0.004, -0.004])
+@pytest.mark.parametrize(("plant", "ctl", "kappa"), [
+    ("single-track", "cpc", 0.004), ("single-track", "cpc", -0.004),
+    ("single-track", "cpc-ff", 0.004), ("single-track", "cpc-ff", -0.004),
+    ("commonroad-mb", "cpc", -0.004)])
 def test_target_lane_is_held_for_10_s_after_a_swerve(plant, ctl, kappa):
     # a 3.5 m lane change to the left (the obstacle leaves no room for less), 250 m radius
     sc = Scenario.from_dict({

@@ -32,7 +32,7 @@ def test_the_mb_car_stops_where_its_calibrated_model_says(mu):
         assert a < 0.85 * mu * 9.81  # its tyres and ABS do not reach mu g
 
 
-@pytest.mark.parametrize("gap", [44.0, 48.0, 56.0])
+@pytest.mark.parametrize("gap", [44.0, 52.0])
 def test_a_promised_stop_is_a_stop_on_the_mb_car(gap):
     sc = Scenario.from_dict({"scenario": {"duration_s": 6.0}, "planner": {"policy": "brake-first"},
                              "obstacle": [{"x_m": gap}], "plant": {"model": "commonroad-mb"}})

@@ -267,7 +267,9 @@ def test_alongside_closer_than_y_safe_keeps_planning(planner, ctx):
     assert plan.feasible, plan.message
     assert plan.info["relaxed_clearance"] == [0]
     d, tol = clearance(ctx, ego, plan, [car])
-    assert d >= 0.0 - tol  # collision-free (the discs keep what they have now)
+    # no contact (shapely.distance is 0 on contact, never negative); the discs keep what they
+    # have now, which on the rectangles is 0.181 m of the 0.185 m at the start
+    assert d > tol
     ys, tol_c = corners_y(plan)
     assert ys.max() <= LIMITS.left + tol_c and ys.min() >= LIMITS.right - tol_c
 

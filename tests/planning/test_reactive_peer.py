@@ -180,7 +180,7 @@ def test_avoids_the_static_obstacle_on_the_road(key):
           f"shift {p.info['lateral_shift_m']:.2f} m, end speed {p.info['end_speed_mps']:.2f} "
           f"m/s, clearance {gap:.3f} m (y_safe {CONFIG.y_safe} m), level {p.info['level']}, "
           f"{p.info['samples']} samples")
-    assert gap >= 0.0
+    assert gap > 0.0  # no contact (shapely.distance is 0 on contact, never negative)
     assert on_road(p, case.road_area)
     # the plan covers the obstacle: its last footprint is past the obstacle's front
     s_end = case.ctx.road.to_frenet(p.x[-1:], p.y[-1:])[0][0]
@@ -216,7 +216,7 @@ def test_obstacle_too_close_is_refused():
     p = _plan("straight", case)
     print(f"\ntoo close: feasible={p.feasible} {p.message or p.info}")
     if p.feasible:  # a braking plan, and then one that still clears the obstacle
-        assert p.v[-1] < case.v0 - 1.0 and clearance(p, case) >= 0.0
+        assert p.v[-1] < case.v0 - 1.0 and clearance(p, case) > 0.0
     else:
         assert "no feasible sample" in p.message
 
@@ -248,7 +248,7 @@ def test_moving_obstacle_uses_the_constant_velocity_prediction():
     boxes = rectangles(xo, yo, np.zeros_like(xo), slow_car.length, slow_car.width)
     gap = float(np.min(shapely.distance(footprints(p), boxes)))  # at the same instants
     print(f"\nslow car: {p.info['manoeuvre']}, clearance {gap:.3f} m")
-    assert gap >= 0.0
+    assert gap > 0.0  # no contact at any instant
     assert on_road(p, case.road_area)
 
 
@@ -267,7 +267,7 @@ def test_margin_shrinks_when_the_car_is_already_inside_it():
     gap = float(np.min(shapely.distance(footprints(p), box)))
     print(f"\nflank: margin {p.info['margin_m']:.3f} m, {p.info['manoeuvre']}, "
           f"clearance {gap:.3f} m")
-    assert gap >= 0.0 and on_road(p, case.road_area)
+    assert gap > 0.0 and on_road(p, case.road_area)
 
 
 @pytest.mark.slow
@@ -299,7 +299,7 @@ def test_replanning_from_its_own_plan_passes_the_obstacle(key):
     gap = clearance(run, case)
     print(f"\n{key}: {len(kinds)} plans ({', '.join(sorted(set(kinds)))}), executed clearance "
           f"{gap:.3f} m (y_safe {CONFIG.y_safe} m)")
-    assert gap >= 0.0 and on_road(run, case.road_area)
+    assert gap > 0.0 and on_road(run, case.road_area)
 
 
 # ------------------------------------------------------------------- checker and latency

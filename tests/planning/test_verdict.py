@@ -165,6 +165,9 @@ def test_every_verdict_carries_the_common_fields():
     for o in ([], [Obstacle(s=30.0, y=0.0, length=4.5, width=1.8)],
               [Obstacle(s=5.0, y=0.0, length=4.5, width=1.8)]):
         v = plan(EGO, ROAD, o, CFG)
-        for f in ("ttc_s", "last_point_to_brake_m", "last_point_to_steer_m", "areas",
-                  "rho_max"):
-            getattr(v, f)
+        assert v.ttc_s > 0.0  # inf with nothing on the path
+        for f in ("last_point_to_brake_m", "last_point_to_steer_m"):
+            x = getattr(v, f)
+            assert x is None or x != x or x >= 0.0, (f, x)  # None / nan: no critical obstacle
+        assert len(v.areas) == len(o)
+        assert v.rho_max == pytest.approx(CFG.rho_max(EGO.v), rel=1e-12)

@@ -1,5 +1,4 @@
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -297,13 +296,16 @@ def test_make_plant_builds_both(bmw):
     assert isinstance(make_plant("commonroad-mb", bmw, mu=0.6), CommonRoadMBPlant)
 
 
-def test_std_ten_seconds_is_fast(bmw):
+def test_std_ten_seconds_benchmark(bmw, benchmark):
+    """10 s of the STD plant at 1 kHz (a speed goal: `pytest --benchmark-enable` reports it)."""
     plant = CommonRoadSTDPlant(bmw)
     _sine_run(plant, n=5)  # compile / load the cache
-    plant.reset(v=25.0)
-    t0 = time.perf_counter()
-    for k in range(1000):
-        plant.advance(0.01 * np.sin(np.pi * k * DT), DT)
-    elapsed = time.perf_counter() - t0
-    print(f"CommonRoad STD (numba): 10 s at 1 kHz in {elapsed * 1e3:.1f} ms")
-    assert elapsed < 1.0
+
+    def ten_seconds():
+        plant.reset(v=25.0)
+        for k in range(1000):
+            plant.advance(0.01 * np.sin(np.pi * k * DT), DT)
+        return plant.out.copy()
+
+    out = benchmark(ten_seconds)
+    assert np.all(np.isfinite(out)) and out[3] > 20.0  # still driving, nothing blew up

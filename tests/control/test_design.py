@@ -64,8 +64,8 @@ def test_yaw_loop_meets_specs_and_is_as_fast_as_they_allow(nominal):
     # one spec binds (within the tolerance): the crossover is as high as the margins allow
     assert (y["phase_margin_deg"] - sp.phase_margin_deg < 1.0
             or y["gain_margin_db"] - sp.gain_margin_db < 0.2)
-    assert 0.8 < y["crossover_hz"] < 1.5  # NOTES.md: about 1.2 Hz
-    assert y["crossover_hz"] < y["bandwidth_hz"] < 4.0  # NOTES.md: about 3 Hz
+    assert 0.8 < y["crossover_hz"] < 1.5  # docs/paper.md: about 1.2 Hz
+    assert y["crossover_hz"] < y["bandwidth_hz"] < 4.0  # docs/paper.md: about 3 Hz
     assert y["sensitivity_peak_db"] > 0.0
     assert nominal.kp > 0 and nominal.ki > 0 and nominal.leak > 0
     # 3 % more crossover with the same shape (PI zero ratio, boost ratio) breaks a margin
@@ -206,7 +206,7 @@ def test_integrator_remedy_bias_leaves_no_offset(nominal):
     y = cl.C @ x + cl.D[:, 0]
     assert np.all(np.isfinite(x)) and np.max(np.abs(x)) < 1e3
     assert np.allclose(y, 0.0, atol=1e-9)
-    # without the leak the integrator pair puts a pole at s = 0 (NOTES.md)
+    # without the leak the integrator pair puts a pole at s = 0 (docs/paper.md)
     p0 = replace(lp, leak=0.0).closed_loop_poles()
     assert abs(np.max(p0.real)) < 1e-6
     assert np.max(lp.closed_loop_poles().real) < -0.05

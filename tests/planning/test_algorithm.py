@@ -46,7 +46,7 @@ def candidate_ok(ego, road, obstacles, cfg, side, T, y_lim):
 
 
 def reference_algorithm1(ego, road, obstacles, cfg, side):
-    """Algorithm 1 as printed (testing rho_tmp, NOTES.md misprint 3), in plain Python."""
+    """Algorithm 1 as printed (testing rho_tmp, docs/paper.md, misprint 3), in plain Python."""
     y_edge = road.left - ego.width / 2 if side == "left" else road.right + ego.width / 2
     sg = 1 if side == "left" else -1
     v = ego.v

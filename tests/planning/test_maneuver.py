@@ -16,7 +16,8 @@ G = 9.81
 
 
 def test_pure_sinusoid_shift_is_a_max_T2_over_2pi():
-    """Fig. 7 / NOTES.md: a pure sinusoid of period T_c at a_max shifts a_max T_c^2 / (2 pi)."""
+    """Fig. 7 (docs/paper.md): a pure sinusoid of period T_c at a_max shifts
+    a_max T_c^2 / (2 pi)."""
     for v in (15.0, 25.0, 40.0):
         for T in (1.25, 2.0):
             a_max = 0.59 * G
@@ -27,7 +28,7 @@ def test_pure_sinusoid_shift_is_a_max_T2_over_2pi():
             assert m.rho1 == pytest.approx(rho, rel=1e-12)
             assert m.rho2 == pytest.approx(rho, rel=1e-12)
             assert m.T12 == 0.0 and m.T22 == 0.0
-    # "T_c = 2 s gives 3.7 m" implies about 0.59 g (NOTES.md)
+    # "T_c = 2 s gives 3.7 m" implies about 0.59 g (docs/paper.md)
     assert 0.59 * G * 2.0**2 / (2 * math.pi) == pytest.approx(3.7, abs=0.02)
 
 
@@ -39,7 +40,7 @@ def test_case3_matches_notes_closed_form():
 
 
 def test_case1_matches_notes_closed_form():
-    """Symmetric limits: T = -c1 + sqrt(c1^2 - T_c^2/(2 pi) + Y/rho) (NOTES.md)."""
+    """Symmetric limits: T = -c1 + sqrt(c1^2 - T_c^2/(2 pi) + Y/rho) (docs/paper.md)."""
     v, T, y, rho = 25.0, 1.25, 4.0, 0.0133
     m = solve_maneuver(v, T, y, rho)
     assert m.case == 1
@@ -52,7 +53,7 @@ def test_case1_matches_notes_closed_form():
 
 
 def test_case2_matches_notes_closed_form():
-    """rho_1max > rho_2max: T12 = 0, rho2 = rho_2max, T22 and rho1 from NOTES.md."""
+    """rho_1max > rho_2max: T12 = 0, rho2 = rho_2max, T22 and rho1 from docs/paper.md."""
     v, T = 25.0, 1.25
     rho_max, kappa = 0.0133, -0.003  # left manoeuvre on a right-hand bend: R1 > R2
     R1, R2 = rho_max - kappa, rho_max + kappa
@@ -84,7 +85,7 @@ def test_paper_heading_and_shift_equations_hold():
 
 
 def test_t5_sign_misprint_is_corrected():
-    """Eq. (15) T5 must be -rho2 (NOTES.md misprint 1): curvature is continuous."""
+    """Eq. (15) T5 must be -rho2 (docs/paper.md, misprint 1): curvature is continuous."""
     m = solve_maneuver(25.0, 1.25, 6.0, 0.0133)
     assert m.case == 1
     b = m.path.segs[:, kn.C_T]

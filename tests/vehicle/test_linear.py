@@ -22,7 +22,7 @@ def test_steady_state_yaw_gain_is_the_understeer_formula(v, mu):
 def test_error_model_uses_the_corrected_row_2():
     veh = COMPACT_SEDAN
     sys = error_model(veh, 25.0)
-    expected = (veh.C_r * veh.l_r - veh.C_f * veh.l_f) / veh.yaw_inertia  # no 1/v (NOTES.md)
+    expected = (veh.C_r * veh.l_r - veh.C_f * veh.l_f) / veh.yaw_inertia  # no 1/v (docs/paper.md)
     assert sys.A[1, 0] == pytest.approx(expected)
     # the (delta_w -> r) channel equals eq. (1)
     st = single_track(veh, 25.0)

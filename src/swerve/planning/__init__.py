@@ -5,7 +5,7 @@ Algorithm 1, braking verdicts and re-planning.
 ``Brake(reason, impact_speed_mps)`` or ``NoThreat(reason)``, each with ``ttc_s``,
 ``last_point_to_brake_m`` and ``last_point_to_steer_m``. Nothing is integrated numerically: a
 path is a table of segments ``rho - kappa = a sin(w tau) + b cos(w tau) + c`` whose psi(t) and
-y(t) are closed form (NOTES.md). Inputs are validated (``PlanningError`` names the field);
+y(t) are closed form (docs/paper.md). Inputs are validated (``PlanningError`` names the field);
 an unavoidable obstacle is a ``Brake``, never an error.
 
 Frame. Road (Frenet) coordinates: s along the road, y lateral (left +), headings relative to

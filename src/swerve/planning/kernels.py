@@ -7,7 +7,7 @@ psi' = v (rho - kappa), y' = v psi.
 
 A path is a table of segments, one row ``[t_k, D_k, a, b, c, w, psi_k, y_k]``: on
 ``tau = t - t_k in [0, D_k]`` the *relative* curvature is ``r = a sin(w tau) + b cos(w tau) + c``
-(``w = 0``: constant ``c``), and psi, y follow in closed form (NOTES.md). The last row is the
+(``w = 0``: constant ``c``), and psi, y follow in closed form (docs/paper.md). The last row is the
 tail (``D = inf``). Every segment we build is monotone in r (quarter waves and plateaus).
 
 The manoeuvre solver works in the side-normalised frame (a right manoeuvre is a mirrored left
@@ -33,12 +33,12 @@ G = 9.81
 T_RATE_CAP = 30.0  # longest period [s] tried for a steerable quickest manoeuvre
 SQ2M1 = math.sqrt(2.0) - 1.0
 
-# ---------------------------------------------------------------- analytic segments (NOTES.md)
+# ---------------------------------------------------------------- analytic segments (docs/paper.md)
 
 
 @njit(cache=True)
 def seg_integrals(a, b, c, w, tau):
-    """(int r, double int r) over [0, tau] for r = a sin(w t) + b cos(w t) + c (NOTES.md)."""
+    """(int r, double int r) over [0, tau] for r = a sin(w t) + b cos(w t) + c (docs/paper.md)."""
     if w == 0.0:
         return c * tau, 0.5 * c * tau * tau
     s = math.sin(w * tau)
@@ -108,9 +108,9 @@ def _quarter(y, psi, v, a, b, c, w, q):
 @njit(cache=True)
 def end_state(y0, psi0, r0, v, T, r1, r2, T12, T22):
     """(y, psi) at the end of the eq. (15) manoeuvre, first quarter rho0 -> rho1 (relative)."""
-    # Closed form of the six segments (NOTES.md): with P = psi / v, each segment adds I_k (the
+    # Closed form of the six segments (docs/paper.md): with P = psi / v, each segment adds I_k (the
     # integral of r) to P and v^2 (P_start D_k + J_k) to y; over a quarter wave sin = 1, cos = 0.
-    # T5 carries -rho2 (NOTES.md misprint 1).
+    # T5 carries -rho2 (docs/paper.md, misprint 1).
     q = 0.25 * T
     iw = T / (2.0 * math.pi)
     a1 = r1 - r0
@@ -1140,8 +1140,8 @@ def algorithm1(pre, n_pre, t0, y0, psi0, r0, v, R1, R2, T_min, T_step, T_hi, y_r
     """Algorithm 1 (side-normalised): shrink y_lim towards y_sh, then lengthen T_c."""
     # Candidates c_j: (y_road - j y_step, T_min) while the shift stays above y_sh, then
     # (y_K, T_min + m T_step) while T_c < T_hi = s_c,start / v; at most n_max. The candidate just
-    # computed is the one tested (NOTES.md misprint 3); the answer is the last candidate of the
-    # collision-free prefix. ``search`` 0: linear (the paper); 1: bisection for the end of that
+    # computed is the one tested (docs/paper.md, misprint 3); the answer is the last candidate
+    # of the collision-free prefix. ``search`` 0: linear (the paper); 1: bisection for the end of that
     # prefix (the same answer where the test is monotone along the sequence).
     for i in range(SIDE_OUT):
         out[i] = np.nan

@@ -281,7 +281,7 @@ class Path:
     """The reference of a plan from its planning instant: prefix, T1..T6 of eq. (15), tail."""
     # Time t is measured from the planning instant, stations are absolute (front bumper at
     # ``s0 + v t``). Every segment holds ``rho - kappa = a sin(w tau) + b cos(w tau) + c`` so
-    # psi(t) and y(t) are closed form (NOTES.md); nothing is integrated numerically.
+    # psi(t) and y(t) are closed form (docs/paper.md); nothing is integrated numerically.
 
     __slots__ = ("segs", "v", "kappa", "s0", "t0", "t_finish")
 

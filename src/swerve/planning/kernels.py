@@ -1141,8 +1141,8 @@ def algorithm1(pre, n_pre, t0, y0, psi0, r0, v, R1, R2, T_min, T_step, T_hi, y_r
     # Candidates c_j: (y_road - j y_step, T_min) while the shift stays above y_sh, then
     # (y_K, T_min + m T_step) while T_c < T_hi = s_c,start / v; at most n_max. The candidate just
     # computed is the one tested (docs/paper.md, misprint 3); the answer is the last candidate
-    # of the collision-free prefix. ``search`` 0: linear (the paper); 1: bisection for the end of that
-    # prefix (the same answer where the test is monotone along the sequence).
+    # of the collision-free prefix. ``search`` 0: linear (the paper); 1: bisection for the end
+    # of that prefix (the same answer where the test is monotone along the sequence).
     for i in range(SIDE_OUT):
         out[i] = np.nan
     out[O_FOUND] = 0.0

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from functools import cache
 from importlib import resources
 
@@ -316,17 +315,11 @@ def test_sliced_checker_gives_the_stock_checkers_plan():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("key", ["zam", "straight"])
-def test_latency_over_20_calls(key):
+def test_the_same_case_gives_the_same_plan(key):
+    # (its latency is `swerve bench planners`' business: a benchmark, not a test)
     case = zam_over() if key == "zam" else straight(60.0, 25.0)
     peer = peer_for(key)
-    times, plans = [], []
-    for _ in range(20):
-        t0 = time.perf_counter()
-        plans.append(peer.plan(0.0, case.ego, case.pose, case.obstacles))
-        times.append(time.perf_counter() - t0)
-    ms = 1e3 * np.array(times)
-    print(f"\n{key} at {case.v0:g} m/s: median {np.median(ms):.0f} ms, "
-          f"p99 {np.percentile(ms, 99):.0f} ms, max {ms.max():.0f} ms")
+    plans = [peer.plan(0.0, case.ego, case.pose, case.obstacles) for _ in range(3)]
     assert all(p.feasible for p in plans)
     for p in plans[1:]:  # the planner is deterministic: the same case, the same plan
         np.testing.assert_array_equal(p.x, plans[0].x)

@@ -260,6 +260,15 @@ class Path:
         xp, yp, pp = self.pose(sa)
         return xp - ea * np.sin(pp), yp + ea * np.cos(pp)
 
+    def mean_curvature(self, s: object, window: float) -> np.ndarray | float:
+        """Curvature averaged over ``window`` [m] centred on s: the heading change over it
+        divided by its length (a kink between polyline pieces spreads over the window)."""
+        h = 0.5 * window
+        _, _, pa = self.pose(np.asarray(s, dtype=float) - h)
+        _, _, pb = self.pose(np.asarray(s, dtype=float) + h)
+        k = (pb - pa) / window
+        return float(k) if np.ndim(s) == 0 else k
+
     def offset(self, d: float, ds: float | None = None) -> Path:
         """Parallel path at lateral offset ``d`` (left +): curvature kappa / (1 - d kappa)."""
         d = check_finite("offset d", d)

@@ -83,7 +83,7 @@ from swerve.planning import RoadLimits
 from swerve.planning.peers.base import CommonRoadCase
 from swerve.planning.types import road_frame_violation
 from swerve.road import Path
-from swerve.scenarios.run import ROAD_BACK, Case
+from swerve.scenarios.run import CURVATURE_WINDOW_M, ROAD_BACK, Case
 from swerve.scenarios.schema import (
     ActuatorTable,
     EgoTable,
@@ -99,8 +99,8 @@ REPLAN_SPEED_TOL = 0.3
 """A predicted velocity departing this much [m/s] from the track's is a motion change."""
 MOVING_SPEED = 0.1
 """A dynamic obstacle predicted slower than this [m/s] throughout is treated as static."""
-CURVATURE_WINDOW = 10.0
-"""Length [m] over which the road's curvature is averaged for the variation check."""
+CURVATURE_WINDOW = CURVATURE_WINDOW_M
+"""Length [m] over which the road's curvature is averaged for its range (``swerve run``'s)."""
 MAX_DURATION_S = 15.0
 """Longest default duration [s] (a long map with static obstacles only)."""
 MAX_HEADING_OFFSET = math.radians(30.0)
@@ -538,9 +538,7 @@ def _limits_and_curvature(net, chain, road: Path, stretch, v0: float, mu: float)
     kappa = (p_hi - p_lo) / (hi - lo)
     h = 0.5 * CURVATURE_WINDOW
     s = np.arange(lo + h, max(hi - h, lo + h) + 1e-9, 1.0)
-    _, _, pa = road.pose(s - h)
-    _, _, pb = road.pose(s + h)
-    kw = (pb - pa) / CURVATURE_WINDOW
+    kw = road.mean_curvature(s, CURVATURE_WINDOW)
     dk = float(np.max(np.abs(kw - kappa)))
     k_lo, k_hi = float(min(np.min(kw), kappa)), float(max(np.max(kw), kappa))
     left, right = float(np.min(left)), float(np.max(right))

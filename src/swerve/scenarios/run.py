@@ -66,8 +66,9 @@ ROAD_BACK = 30.0
 BACK = 2.0
 """A new reference starts this far [m] behind the CoG (straight, so the CoG projects on it)."""
 CURVATURE_WINDOW_M = 10.0
-"""The road curvature the planner gets at the ego car's station is averaged over this [m]
-(the importer's ``CURVATURE_WINDOW``: a lanelet joint's kink is no curvature to plan on)."""
+"""The road curvature the planner gets (at the ego car's station, and over a CommonRoad
+road's stretch for its range) is averaged over this [m]: a lanelet joint's kink is no
+curvature to plan on."""
 DT_CONTROL = 0.01
 """The closed loop's control step [s] (:func:`swerve.sim.simulate`'s default)."""
 KNOT_DT = 0.01
@@ -371,10 +372,7 @@ class _Supervisor:
         if self.case.constant_curvature:
             return self.limits
         lo, hi = self.limits.curvature_range
-        h = 0.5 * CURVATURE_WINDOW_M
-        _, _, pa = self.road.pose_at(s - h)
-        _, _, pb = self.road.pose_at(s + h)
-        k = min(max((pb - pa) / CURVATURE_WINDOW_M, lo), hi)
+        k = min(max(self.road.mean_curvature(s, CURVATURE_WINDOW_M), lo), hi)
         return RoadLimits(left=self.limits.left, right=self.limits.right, curvature=k,
                           curvature_min=lo, curvature_max=hi)
 

@@ -12,8 +12,10 @@ from numba import njit
 from swerve.control.base import Controller, Measurement
 from swerve.errors import ParameterError, PlantError, check_range
 from swerve.road.kernels import project_index
+from swerve.road.path import Path
 from swerve.sim.result import FIELDS, SimResult
 from swerve.vehicle import plant as P
+from swerve.vehicle.linear import steady_steer
 
 
 @dataclass(frozen=True)
@@ -94,8 +96,6 @@ def simulate(
         # steady cornering at t = 0: the same closed loop, run first on the arc of the path's
         # initial curvature that ends where the path starts (tangent), unlogged; the plant and
         # the controller keep every state, and the controller then follows the path
-        from swerve.vehicle.linear import steady_steer
-
         simulate(plant, controller, lead_in_arc(path, v0 * settle, LEAD_OUT_M), settle, v0,
                  dt_control=dt_control, sensor=sensor, stop_at_standstill=False,
                  prime_steer=steady_steer(plant.vehicle, v0, plant.mu, k0))
@@ -199,8 +199,6 @@ def lead_in_arc(path, before: float, after: float = 0.0):
     """The arc of ``path``'s initial curvature from ``before`` [m] ahead of its start to
     ``after`` [m] past it, tangent to the path at its start (station ``before`` of the arc):
     where a car in steady cornering comes from."""
-    from swerve.road.path import Path
-
     k0 = float(path.kappa[0])
     total = before + after
     unit = Path.from_curvature([0.0, total], [k0, k0], ds=0.1)

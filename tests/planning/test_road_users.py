@@ -116,3 +116,67 @@ def test_barrier_across_the_whole_road_is_a_brake():
     assert isinstance(v, Brake)
     assert v.impact_speed_mps > 0.0 or v.last_point_to_brake_m is not None
     assert math.isfinite(v.ttc_s)
+
+
+# --------------------------------------------------------------- the lateral horizon
+def _alongside(v_y, gap=0.7, dv=-0.03, y=LANE):
+    """The ego car at 25.6 km/h, a car 0.7 m ahead of its front bumper in the left lane,
+    barely slower, drifting towards the ego lane at ``v_y``."""
+    ego = EgoState(v=7.12)
+    return ego, [Obstacle(s=gap, y=y, length=4.9, width=2.1, v_x=ego.v + dv, v_y=v_y, id=1)]
+
+
+def test_lane_keeping_drift_of_a_car_alongside_is_no_threat():
+    """USA_Lanker-1_1_T-1, 0.8 s: a car alongside drifts 0.13 m/s inside its lane. Believed
+    for ever, that drift takes it into the ego lane 10 s later, a threat that neither side can
+    avoid, so a brake (the follower then rear-ended the car); believed over the 4 s lateral
+    horizon it stays in its lane: no threat."""
+    from swerve.planning import NoThreat
+
+    ego, obs = _alongside(-0.13)
+    assert isinstance(plan(ego, ROAD, obs, CFG), NoThreat)
+    for_ever = PlannerConfig(mu=0.9, T_min=1.25, T_r=0.2, y_safe=0.3, lateral_horizon_s=60.0)
+    assert isinstance(plan(ego, ROAD, obs, for_ever), Brake)
+
+
+@given(st.floats(0.05, 3.0, **F), st.floats(2.2, 3.5, **F))
+@settings(max_examples=60, deadline=None)
+def test_a_lateral_move_within_the_horizon_is_a_threat(v_y, y0):
+    """A road user alongside (longitudinally overlapping the ego car for the next 7 s) whose
+    tracked lateral speed brings it into the ego car's corridor (its width, the ego's and
+    y_safe) within the horizon is a threat; one that takes longer is not: the boundary is the
+    horizon itself."""
+    from swerve.planning import NoThreat
+
+    ego = EgoState(v=20.0)
+    o = Obstacle(s=-2.0, y=y0, length=4.5, width=1.8, v_x=19.0, v_y=-v_y, id=1)
+    half = 0.5 * (o.width + ego.width) + CFG.y_safe
+    t_in = max(y0 - half, 0.0) / v_y  # when its edge reaches the corridor
+    v = plan(ego, ROAD, [o], CFG)
+    if t_in < CFG.lateral_horizon_s - 1e-3:
+        assert not isinstance(v, NoThreat), (t_in, v)
+    elif t_in > CFG.lateral_horizon_s + 1e-3:
+        assert isinstance(v, NoThreat), (t_in, v)
+
+
+def test_replanner_rechecks_a_no_threat_as_the_drift_goes_on():
+    """At t = 0 the drift would reach the ego lane after the horizon: no threat. Nothing about
+    the track changes (same velocity), but 1.5 s later its position is closer and the entry
+    within the horizon: the re-check plans."""
+    from swerve.planning import NoThreat, Replanner
+
+    ego = EgoState(v=20.0)
+    half = 0.5 * (1.8 + ego.width) + CFG.y_safe
+    vy = -0.3
+    y0 = half + 0.3 * (CFG.lateral_horizon_s + 0.5)  # enters 4.5 s from now
+    rp = Replanner(ROAD, CFG)
+
+    def obs(t):
+        return [Obstacle(s=30.0 - 1.0 * t, y=y0 + vy * t, length=4.5, width=1.8, v_x=19.0,
+                         v_y=vy, id=1)]
+
+    assert isinstance(rp.update(0.0, ego, obs(0.0)), NoThreat)
+    assert rp.n_plans == 1
+    assert isinstance(rp.update(0.05, ego, obs(0.05)), NoThreat)  # before the re-check
+    v = rp.update(1.5, ego, obs(1.5))
+    assert not isinstance(v, NoThreat) and rp.n_plans == 2

@@ -212,3 +212,10 @@ def test_numpy_scalars_are_numbers():
     r = _rows({"replans": np.int64(2), "min_clearance_m": np.float32(0.25)})
     assert r["plans"] == "2 re-plans"
     assert r["clearance"] == "min clearance 0.25 m"
+
+
+def test_a_released_brake_is_said_in_the_outcome_row():
+    r = _rows({"outcome": "braked", "verdict": "brake", "brake_released_s": [2.314]})
+    assert r["outcome"] == ("braked, last plan: braking, brake released at 2.31 s (down to the "
+                            "threat's speed)")
+    assert "released" not in _rows({"outcome": "braked", "brake_released_s": []})["outcome"]

@@ -206,3 +206,23 @@ def test_oncoming_car_in_the_left_lane():
     assert late["last_point_to_brake_m"] is None
     assert late["ttc_s"] == pytest.approx(120.0 / (25.0 + 60.0 / 3.6), rel=1e-6)  # at t = 0
     assert late["outcome"] == "avoided" and late["collisions"] == []
+
+
+def test_braking_is_to_the_threat_speed_not_to_a_standstill():
+    """Trucks alongside in both lanes and a car 40 m ahead at 50 km/h: no side is free, the
+    car brakes, as the planner's braking predictions assume, to that car's speed: the brake is
+    released once nothing is a threat, and the car goes on behind it (not stopped in the lane
+    ahead of its followers)."""
+    trucks = [{"x_m": -10.0, "y_m": y, "length_m": 40.0, "width_m": 2.5, "speed_kmh": 90.0}
+              for y in (LANE, -LANE)]
+    slow = {"x_m": 40.0, "y_m": 0.0, "speed_kmh": 50.0}
+    res = run_case(case_from_scenario(_scenario([slow, *trucks], duration=6.0)), oracles=False)
+    s = res.summary
+    assert s["verdict"] == "brake" and s["outcome"] == "braked", s
+    assert s["collisions"] == []
+    assert s["brake_released_s"], s
+    v_end = float(res.sim.v[-1])
+    # down to the car's speed, and no lower than what the brake takes off in one re-check
+    # period plus its release (7.5 m/s^2 x 0.2 s)
+    assert 50.0 / 3.6 - 1.5 <= v_end <= 50.0 / 3.6 + 0.05, v_end
+    assert s["ended_by"] == "duration"

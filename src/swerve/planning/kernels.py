@@ -1464,7 +1464,8 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
     """Detection to verdict: collision areas, threats, both sides of Algorithm 1, braking."""
     # ego = (v, y, psi, rho, L, W); road = (left, right, kappa);
     # cfg = (mu, T_min, y_safe, y_step, T_step, n_max, accel_margin, edge_margin, brake delay,
-    # brake jerk, station tol, search, policy, side_hysteresis, rho_rate_max, rho_lock); obs
+    # brake jerk, station tol, search, policy, side_hysteresis, rho_rate_max, rho_lock,
+    # lateral_horizon); obs
     # rows = (gap
     # to bbox rear, L_bb, W_bb, y, v_x, v_y); pre = prefix rows on [0, t0] (real frame,
     # relative curvature).
@@ -1521,7 +1522,10 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
         out[base + A_YE] = yo + vy * te
         tg1 = max((gap - ys) / dv, 0.0)
         tg2 = (gap + Lo + ys + L_e) / dv
-        threat = force_threat != 0 or _lateral_overlap(yo, vy, tg1, tg2, y0e,
+        # a tracked lateral speed is believed for cfg[16] s (the lateral horizon), then the
+        # road user keeps its offset: a car drifting 0.1 m/s in its own lane is no threat
+        threat = force_threat != 0 or _lateral_overlap(yo, vy, min(tg1, cfg[16]),
+                                                       min(tg2, cfg[16]), y0e,
                                                        0.5 * (Wo + W_e) + ys)
         if threat:
             out[base + A_THREAT] = 1.0

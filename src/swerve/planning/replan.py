@@ -3,14 +3,15 @@
 A :class:`Replanner` holds the active verdict. On every control cycle ``update`` compares the
 tracked obstacles with those the active plan was made for; it re-plans only when an obstacle is
 new or its velocity changed by more than ``dv_threshold`` (or the ego speed by more than
-``dv_ego_threshold``). Even then an active manoeuvre that still clears every collision area
-(and stays on the road) is kept: a noisy track alone never changes the reference. When it must
-change, the new plan starts from the active reference: its prefix is the old reference on
-[now, now + T_r] and the new manoeuvre starts from the old (y, psi, rho) at now + T_r, so the
-previewed curvature stays continuous. The committed side is kept unless it has become
-infeasible (``config.side_hysteresis`` = 1, the default; below 1 also when the other side's peak
-curvature is lower by more than that fraction), and Algorithm 1 gives the softest
-collision-free candidate of the new situation, never a harder manoeuvre than it needs.
+``dv_ego_threshold``); a NoThreat is also re-checked every ``recheck_s`` (a drifting road user
+comes within the planner's lateral horizon as time goes by). Even then an active manoeuvre that
+still clears every collision area (and stays on the road) is kept: a noisy track alone never
+changes the reference. When it must change, the new plan starts from the active reference: its
+prefix is the old reference on [now, now + T_r] and the new manoeuvre starts from the old (y,
+psi, rho) at now + T_r, so the previewed curvature stays continuous. The committed side is kept
+unless it has become infeasible (``config.side_hysteresis`` = 1, the default; below 1 also when
+the other side's peak curvature is lower by more than that fraction), and Algorithm 1 gives the
+softest collision-free candidate of the new situation, never a harder manoeuvre than it needs.
 """
 
 from __future__ import annotations
@@ -48,7 +49,8 @@ class Replanner:
     # from the current front bumper, as a tracker reports them.
 
     def __init__(self, road: RoadLimits, config: PlannerConfig, *, dv_threshold: float = 0.3,
-                 dv_ego_threshold: float = 1.0, predict: TrackingModel | None = None) -> None:
+                 dv_ego_threshold: float = 1.0, predict: TrackingModel | None = None,
+                 recheck_s: float = 0.1) -> None:
         if not isinstance(road, RoadLimits):
             raise PlanningError(f"road must be a RoadLimits, got {type(road).__name__}")
         if not isinstance(config, PlannerConfig):
@@ -59,6 +61,10 @@ class Replanner:
                                         unit="m/s", err=PlanningError)
         self.dv_ego_threshold = check_range("replanner.dv_ego_threshold", dv_ego_threshold, 0.0,
                                             20.0, unit="m/s", err=PlanningError)
+        # a NoThreat is re-checked this often [s] even when nothing changed: the planner
+        # believes a tracked lateral speed only over ``config.lateral_horizon_s``
+        self.recheck_s = check_range("replanner.recheck_s", recheck_s, 0.0, 10.0, lo_open=True,
+                                     unit="s", err=PlanningError)
         self.active: Avoid | Brake | NoThreat | None = None
         self.reference: Path | None = None  # the last Avoid path (kept while braking)
         self.t_plan = math.nan
@@ -100,7 +106,18 @@ class Replanner:
         obstacles = tuple(obstacles)
         check_inputs(ego, self.road, obstacles, self.config)
         if not self._changed(ego, obstacles):
-            return self.active
+            if not (isinstance(self.active, NoThreat) and t - self.t_plan >= self.recheck_s):
+                return self.active
+            # nothing changed, but a threat may have come within the lateral horizon
+            verdict, margin = plan_with_margin(
+                lambda cfg: plan(ego, self.road, obstacles, cfg), self.config, self.predict,
+                ego.v)
+            if isinstance(verdict, NoThreat):
+                self.t_plan = t
+                return self.active
+            self.margin = margin
+            self._remember(t, ego, obstacles, verdict)
+            return verdict
         if isinstance(self.active, Avoid) and abs(ego.v - self._v_plan) <= self.dv_ego_threshold:
             verdict, ego_ref = self._replan(t, ego, obstacles)
             if verdict is self.active:  # still clear: keep it, remember the new velocities

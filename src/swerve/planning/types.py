@@ -202,6 +202,7 @@ class PlannerConfig:
     rho_rate_max: float = math.inf
     latency_s: float = 0.0
     rho_lock: float = math.inf
+    lateral_horizon_s: float = 4.0
     _row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -216,6 +217,8 @@ class PlannerConfig:
             raise PlanningError(f"config.rho_lock must be > 0 1/m (inf: no limit), got "
                                 f"{self.rho_lock!r}")
         _chk("config.T_min", self.T_min, 0.0, 60.0, lo_open=True, unit="s")
+        _chk("config.lateral_horizon_s", self.lateral_horizon_s, 0.0, 60.0, lo_open=True,
+             unit="s")
         _chk("config.T_r", self.T_r, 0.0, 5.0, unit="s")
         _chk("config.y_safe", self.y_safe, 0.0, Y_SAFE_MAX, unit="m")
         _chk("config.y_step", self.y_step, 0.0, 10.0, lo_open=True, unit="m")
@@ -240,7 +243,8 @@ class PlannerConfig:
             self.accel_margin, self.edge_margin, self.brake.delay_s + self.latency_s,
             self.brake.jerk_mps3,
             self.station_tol, SEARCHES.index(self.search), POLICIES.index(self.policy),
-            self.side_hysteresis, self.rho_rate_max, self.rho_lock], dtype=float))
+            self.side_hysteresis, self.rho_rate_max, self.rho_lock, self.lateral_horizon_s],
+            dtype=float))
 
     @property
     def t_start(self) -> float:

@@ -117,6 +117,10 @@ def _outcome(s: dict) -> Line | None:
         parts.append(f"last plan: {_VERDICTS.get(s['verdict'], _word(s['verdict']))}")
     if s.get("policy") is not None:
         parts.append(f"{_word(s['policy'])} policy")
+    released = [x for x in (_num(t) for t in s.get("brake_released_s") or ()) if x is not None]
+    if released:
+        parts.append("brake released at " + ", ".join(f"{x:.2f} s" for x in released)
+                     + " (down to the threat's speed)")
     return ("outcome", ", ".join(parts), "")
 
 

@@ -269,6 +269,9 @@ class _Supervisor:
         self.events: list[PlanEvent] = []
         self.latencies: list[float] = []
         self.braking = False
+        self.released_at: list[float] = []  # when braking stopped: no threat left
+        self._t_release_check = -math.inf
+        self._brake_for = None  # the id of the road user the active brake is for
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
         self.road_now = case.limits  # the planner's road where the ego car is
@@ -388,6 +391,8 @@ class _Supervisor:
         ev.t_effect = t
         if isinstance(ev.verdict, Brake):
             self.braking = True
+            c = ev.verdict.critical
+            self._brake_for = ev.obstacles[c].id if c is not None else None
             return
         if self.transform is not None:
             ev.verdict = self.transform(ev.verdict)
@@ -395,8 +400,33 @@ class _Supervisor:
         self.ctrl.set_path(ev.reference)
         self.active = ev
 
+    def _release(self, t: float, out) -> bool:
+        """Braking is to the threat's speed, as the planner's braking predictions assume:
+        every ``RELEASE_CHECK_S`` under braking the planner looks again, and when nothing is a
+        threat any more (the ego car is down to the speed of every slower road user on its
+        path) the brake is released; the car goes on at that speed, watched as before."""
+        if t < self._t_release_check + RELEASE_CHECK_S - 1e-9:
+            return False
+        self._t_release_check = t
+        ego = self._ego_state(t, out)
+        obs = self._obstacles(t, ego)
+        for tr in self.tracks:  # down to the speed of what it braked for, even once that is
+            # behind it (passed through after a contact: then it stops)
+            if (tr.id == self._brake_for and bool(tr.exists(t))
+                    and ego.v > tr.state(t)[2] + RELEASE_DV_MPS):
+                return False
+        if obs and not isinstance(plan(ego, self.road_now, obs, self.config), NoThreat):
+            return False
+        self.braking = False
+        self.released_at.append(t)
+        self.active = None
+        self.replanner = Replanner(self.road_now, self.config, predict=self.predict)
+        if self.trigger != "last-point":  # remembered: re-checked as time goes by
+            self.replanner.update(t, ego, obs)
+        return True
+
     def __call__(self, t: float, out, m) -> float:
-        if self.braking:
+        if self.braking and not self._release(t, out):
             return self._brake(m)
         if not any(t >= tr.detected_at for tr in self.tracks):
             return 0.0
@@ -520,7 +550,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     T_min = sc.planner.min_period_s or design.T_min
     config = PlannerConfig(mu=mu, T_min=T_min, T_r=design.T_r, y_safe=sc.planner.safety_margin_m,
                            policy=sc.planner.policy, rho_rate_max=curvature_rate_limit(design),
-                           rho_lock=curvature_lock_limit(design), latency_s=planner_latency(sc))
+                           rho_lock=curvature_lock_limit(design), latency_s=planner_latency(sc),
+                           lateral_horizon_s=sc.planner.lateral_horizon_s)
     duration = case.duration
     lane = _initial_reference(case, vehicle)
     ctrl = tracker(sc.controller.name, design)
@@ -560,6 +591,12 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     return run
 
 
+RELEASE_CHECK_S = 0.1
+"""How often [s] the planner looks again under braking, to release the brake once no road user
+is a threat (braking to the threat's speed, not to a standstill behind a moving car)."""
+RELEASE_DV_MPS = 0.1
+"""The brake is released only once the ego car is no more than this [m/s] faster than the road
+user it braked for (which it may have passed through after a contact: then it stops)."""
 SETTLE_S = 6.0
 """How long [s] the closed loop settles on the lead-in arc before a run that starts on a curve
 (``[ego] steady_cornering``): lane keeping on a 250 m radius at 90 km/h then starts within
@@ -724,7 +761,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
     departure = _road_departure(road, cx, cy, yaw, vehicle, limits)
     not_passed = _not_passed(road, tracks, s_f0, t, cx, cy, res.v, vehicle)
     collided = bool(hits)
-    braked = sup.braking
+    braked = sup.braking or bool(getattr(sup, "released_at", ()))
     steered = getattr(sup, "steered", None)  # a peer supervisor says so itself
     if steered is None:
         steered = any(isinstance(e.verdict, Avoid) for e in sup.events)
@@ -781,6 +818,7 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         "plan_latency_us": {"median": statistics.median(lat) if lat else None,
                             "max": max(lat) if lat else None},
         "braking_deceleration_mps2": _num(getattr(sup, "a_brake_car", None)),
+        "brake_released_s": list(getattr(sup, "released_at", ())),
         "planner_latency_ms": (None if getattr(sup, "latency_s", None) is None
                                else 1000.0 * sup.latency_s),
         "warnings": _warnings(sup, lat, needs) + _slip_warning(metrics.peak_beta_deg),

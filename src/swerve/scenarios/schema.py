@@ -166,6 +166,9 @@ class PlannerTable(_Strict):
     # CPC's closed loop predicts for each plan (swerve.planning.margin); false plans on
     # y_safe from the planned path alone, as the paper does
     error_aware: bool = True
+    # how long [s] a road user's tracked lateral speed is believed when judging whether it
+    # is a threat (then it keeps its offset); see swerve.planning
+    lateral_horizon_s: float = Field(4.0, gt=0.0, le=60.0)
 
 
 class ControllerTable(_Strict):

@@ -413,3 +413,22 @@ def test_explicit_fit_band():
     assert d.preview["fit_band_hz"] == [0.05, 1.0]
     assert fit_preview_time(d.loops(), (0.05, 1.0)) == pytest.approx(d.T_r, rel=1e-9)
     assert 0.15 < d.T_r < 0.3
+
+
+@pytest.mark.parametrize("kmh", [30.0, 90.0])
+def test_body_yaw_error_in_steady_cornering_is_minus_the_side_slip(kmh):
+    """dpsi / rho at DC: the course follows the path (e_cg -> 0), so the body is turned from
+    the path heading by minus its steady-state side slip, beta / rho = l_r - m l_f v^2 /
+    (C_r L) (mu C_r the axle's stiffness at the road friction): positive at walking pace, past
+    zero at speed. At the low-frequency end of the band it is within 1 % of that."""
+    from swerve.vehicle.params import cornering_stiffness
+
+    v = kmh / 3.6
+    d = design_cpc(COMPACT_SEDAN, None, v, 0.9)
+    veh = COMPACT_SEDAN
+    _, Cr = cornering_stiffness(veh, 0.9)
+    L = veh.l_f + veh.l_r
+    beta_per_rho = veh.l_r - veh.mass * veh.l_f * v * v / (Cr * L)
+    dc = d.loops(v=v).yaw_error_per_rho(np.array([1e-4]), d.T_r)[0]
+    assert abs(dc.imag) < 1e-3 * abs(beta_per_rho)
+    assert dc.real == pytest.approx(-beta_per_rho, rel=0.01)

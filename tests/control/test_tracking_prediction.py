@@ -68,3 +68,30 @@ def test_robust_margin_covers_another_car_on_the_road(kmh, gap, mu):
     assert nominal.peak_error(ev.verdict.path) < 0.6 * s["max_tracking_error_m"]
     assert robust.footprint_error(ev.verdict.path) >= s["max_tracking_error_m"]
     assert robust.footprint_error(ev.verdict.path) >= nominal.footprint_error(ev.verdict.path)
+
+
+@pytest.mark.parametrize("kmh, gap, mu", [(30, 25, 0.9), (40, 40, 0.9), (50, 50, 0.9),
+                                          (70, 70, 0.5), (130, 70, 0.9)])
+def test_footprint_prediction_is_the_executed_footprint_excursion(kmh, gap, mu):
+    """The footprint's predicted excursion from the planned one (the front and rear bumpers' lateral
+    offsets e_cg + l dpsi and e_cg - l' dpsi, dpsi the body's yaw error from the path heading)
+    is the executed one in the linear range within 10 % or 3 mm (the CoG part alone misses by
+    up to 2.5 mm at 50 km/h). At low speed the body's side slip is most of dpsi: the planned
+    footprint is aligned with the path, the car's body is turned from its course by its slip
+    (1.7 deg at 30 km/h here). Predicting the course error instead left DEU_Test-1_1_T-1's car
+    2.6 cm off the road with a margin that promised it on.
+    """
+    import numpy as np
+
+    from swerve.control.design.tracking import bumper_excursion
+
+    run = _swerve(kmh, gap, mu)
+    (ev,) = [e for e in run.events if isinstance(e.verdict, Avoid)]
+    path = ev.verdict.path
+    p = TrackingPredictor(run.design, ev.ego.v)
+    ts, _ = p.linear_error(path)
+    u = ev.ego.v ** 2 * max(abs(float(r)) for r in path.rho(ts)) / (mu * 9.81)
+    assert u <= 0.35 and run.summary["steer_limited_s"] == 0.0
+    a = run.sim.arrays
+    executed = float(np.max(bumper_excursion(a["e_cg"], a["dpsi"], run.design.vehicle)))
+    assert p.footprint_error(path) == pytest.approx(executed, rel=0.10, abs=0.003)

@@ -130,7 +130,7 @@ def test_lane_keeping_drift_of_a_car_alongside_is_no_threat():
     """USA_Lanker-1_1_T-1, 0.8 s: a car alongside drifts 0.13 m/s inside its lane. Believed
     for ever, that drift takes it into the ego lane 10 s later, a threat that neither side can
     avoid, so a brake (the follower then rear-ended the car); believed over the 4 s lateral
-    horizon it stays in its lane: no threat."""
+    horizon it does not enter the corridor: no threat yet."""
     from swerve.planning import NoThreat
 
     ego, obs = _alongside(-0.13)
@@ -160,7 +160,8 @@ def test_a_lateral_move_within_the_horizon_is_a_threat(v_y, y0):
 
 
 def test_replanner_rechecks_a_no_threat_as_the_drift_goes_on():
-    """At t = 0 the drift would reach the ego lane after the horizon: no threat. Nothing about
+    """A car alongside (longitudinally overlapping the ego car for the next 7 s): at t = 0
+    its drift would reach the ego car's corridor after the horizon: no threat. Nothing about
     the track changes (same velocity), but 1.5 s later its position is closer and the entry
     within the horizon: the re-check plans."""
     from swerve.planning import NoThreat, Replanner
@@ -172,7 +173,7 @@ def test_replanner_rechecks_a_no_threat_as_the_drift_goes_on():
     rp = Replanner(ROAD, CFG)
 
     def obs(t):
-        return [Obstacle(s=30.0 - 1.0 * t, y=y0 + vy * t, length=4.5, width=1.8, v_x=19.0,
+        return [Obstacle(s=-2.0 - 1.0 * t, y=y0 + vy * t, length=4.5, width=1.8, v_x=19.0,
                          v_y=vy, id=1)]
 
     assert isinstance(rp.update(0.0, ego, obs(0.0)), NoThreat)
@@ -180,3 +181,23 @@ def test_replanner_rechecks_a_no_threat_as_the_drift_goes_on():
     assert isinstance(rp.update(0.05, ego, obs(0.05)), NoThreat)  # before the re-check
     v = rp.update(1.5, ego, obs(1.5))
     assert not isinstance(v, NoThreat) and rp.n_plans == 2
+
+
+def test_a_car_crossing_the_ego_lane_far_ahead_is_no_threat():
+    """Scenario 2's merging car 60 m ahead of a 70 km/h ego car: it enters the ego car's
+    corridor within the horizon, but is out of it on the other side long before the ego car
+    gets there (10.7 s), so it is no threat (the horizon limits what a prediction makes a
+    threat, it never freezes a road user inside the ego lane)."""
+    from swerve.planning import NoThreat
+
+    ego = EgoState(v=70.0 / 3.6)
+    o = Obstacle(s=60.0, y=-3.5, length=4.5, width=1.8, v_x=50.0 / 3.6, v_y=1.2, id=1)
+    assert isinstance(plan(ego, ROAD, [o], CFG), NoThreat)
+
+
+def test_an_obstacle_in_the_lane_far_ahead_is_a_threat_whatever_the_horizon():
+    from swerve.planning import NoThreat
+
+    ego = EgoState(v=5.0)  # 150 m at 5 m/s: 30 s away, far beyond the lateral horizon
+    assert not isinstance(plan(ego, ROAD, [Obstacle(s=150.0, y=0.2, length=4.5, width=1.8)],
+                               CFG), NoThreat)

@@ -129,7 +129,28 @@ def test_low_speed_swerves_stay_within_the_steering_rate(monkeypatch):
     # wheel behind its 2nd-order actuator) approaches 1 rad/s from below
     assert r["peak_steer_rate_radps"] < free["peak_steer_rate_radps"] <= 1.0 + 1e-9
     assert free["max_tracking_error_m"] > 5.0 * r["max_tracking_error_m"]
-    assert free["last_point_to_steer_m"] < r["last_point_to_steer_m"]  # the cost: more room
+
+
+def test_the_steering_rate_bound_costs_room():
+    """The curvature-rate bound lengthens the quickest swerve: its last point to steer is
+    farther than the unbounded one's (the planner alone, same margins: in a run the error-aware
+    margin of the unbounded plan, whose linear model does not see the wheel at its rate limit,
+    moves it too)."""
+    from swerve.control.design import design_cpc
+    from swerve.control.design.steering import curvature_rate_limit
+    from swerve.planning import EgoState, Obstacle, PlannerConfig, RoadLimits, plan
+    from swerve.vehicle import COMPACT_SEDAN, ActuatorParams
+
+    v = 50.0 / 3.6
+    d = design_cpc(COMPACT_SEDAN, ActuatorParams(), v=v, mu=0.9)
+    road = RoadLimits(left=5.25, right=-1.75)
+    ego = EgoState(v=v, length=COMPACT_SEDAN.length, width=COMPACT_SEDAN.width)
+    obs = [Obstacle(s=20.0, y=0.0, length=4.5, width=1.8)]
+    lps = {}
+    for name, rate in (("bounded", curvature_rate_limit(d)), ("free", float("inf"))):
+        cfg = PlannerConfig(mu=0.9, T_min=1.25, T_r=d.T_r, rho_rate_max=rate)
+        lps[name] = plan(ego, road, obs, cfg).last_point_to_steer_m
+    assert lps["free"] < lps["bounded"], lps
 
 
 def test_a_design_for_another_case_is_refused():

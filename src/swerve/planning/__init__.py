@@ -60,13 +60,15 @@ Defaults (``PlannerConfig``) and why:
   ``[planner] latency_ms``): the manoeuvre starts ``t_start = T_r + latency_s`` after it, so
   the last point to steer holds the latency, and braking predictions add it to the brake's
   own delay.
-- ``lateral_horizon_s = 4``: how long a road user's tracked lateral speed is believed when
-  deciding whether it is a threat; beyond it the road user keeps its offset (a
-  constant-velocity prediction holds for a few seconds; extrapolated over ten, a car drifting
-  0.13 m/s inside the next lane - lane-keeping jitter in recorded traffic - would enter the
-  ego lane and call for an emergency brake). The collision polygons every candidate must
-  clear keep the whole constant-velocity prediction; :class:`Replanner` re-checks a NoThreat
-  as time goes by.
+- ``lateral_horizon_s = 4``: how far ahead a road user's tracked lateral speed is believed
+  when deciding whether it is a threat: one outside the ego car's corridor (its width, the
+  ego's and y_safe) is a threat only if its constant-velocity prediction enters the corridor
+  within the horizon (and overlaps the ego car there), for such a prediction holds for a few
+  seconds: extrapolated over ten, a car drifting 0.13 m/s inside the next lane - lane-keeping
+  jitter in recorded traffic - would enter the ego lane and call for an emergency brake. One
+  already in the corridor is a threat however far ahead. The collision polygons every
+  candidate must clear keep the whole constant-velocity prediction; :class:`Replanner`
+  re-checks a NoThreat as time goes by.
 Ties between the sides go left.
 
 Every road user counts: obstacles ahead, alongside and behind, in every lane, each with its

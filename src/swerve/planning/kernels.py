@@ -1522,11 +1522,13 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
         out[base + A_YE] = yo + vy * te
         tg1 = max((gap - ys) / dv, 0.0)
         tg2 = (gap + Lo + ys + L_e) / dv
-        # a tracked lateral speed is believed for cfg[16] s (the lateral horizon), then the
-        # road user keeps its offset: a car drifting 0.1 m/s in its own lane is no threat
-        threat = force_threat != 0 or _lateral_overlap(yo, vy, min(tg1, cfg[16]),
-                                                       min(tg2, cfg[16]), y0e,
-                                                       0.5 * (Wo + W_e) + ys)
+        half = 0.5 * (Wo + W_e) + ys
+        threat = force_threat != 0 or _lateral_overlap(yo, vy, tg1, tg2, y0e, half)
+        if threat and force_threat == 0 and abs(yo - y0e) >= half:
+            # it must move into the ego car's corridor first: its tracked lateral speed is
+            # believed for cfg[16] s (the lateral horizon), so a car drifting 0.1 m/s inside
+            # the next lane, which would enter the corridor only later, is no threat yet
+            threat = (abs(yo - y0e) - half) / max(abs(vy), 1e-12) <= cfg[16]
         if threat:
             out[base + A_THREAT] = 1.0
             nthreat += 1

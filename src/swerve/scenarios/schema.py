@@ -166,8 +166,8 @@ class PlannerTable(_Strict):
     # CPC's closed loop predicts for each plan (swerve.planning.margin); false plans on
     # y_safe from the planned path alone, as the paper does
     error_aware: bool = True
-    # how long [s] a road user's tracked lateral speed is believed when judging whether it
-    # is a threat (then it keeps its offset); see swerve.planning
+    # a road user outside the ego car's corridor is a threat only if its predicted motion
+    # enters the corridor within this [s]; see swerve.planning
     lateral_horizon_s: float = Field(4.0, gt=0.0, le=60.0)
 
 

@@ -92,6 +92,19 @@ class CPCLoops:
             e = e / (1.0 + re * g * pe / (1.0 + Lr))
         return e
 
+    def yaw_error_per_rho(self, w: np.ndarray, T_r: float) -> np.ndarray:
+        """dpsi / rho, both loops closed with preview T_r: the body's yaw error relative to the
+        path heading (eq. 4's dpsi). The course error is de_cg/ds = s e / v; the body is turned
+        from its course by the side slip beta = P_beta u, and the car's own lateral
+        displacement y = e + v^2 / s^2 rho = G v (s P_beta + P_r) / s^2 u gives the command u:
+        dpsi / rho = s E / v - P_beta (s^2 E + v^2) / (v (s P_beta + P_r)), E = e / rho."""
+        w = np.asarray(w, dtype=float)
+        s = 1j * w
+        _, pb, pr, _, _, _ = self.parts(w)
+        E = self.error_per_rho(w, T_r)
+        v = self.v
+        return s * E / v - pb * (s * s * E + v * v) / (v * (s * pb + pr))
+
     def error_per_rref(self, w: np.ndarray) -> np.ndarray:
         """e_cg / r_ref with both loops closed, r_ref an independent input (Fig. 10)."""
         g, _, pr, pe, rr, re = self.parts(w)

@@ -7,19 +7,21 @@ delay). For a plan's curvature ``rho(t)`` (closed form, eq. 15) the error is the
 Fourier transform of ``E(jw)`` times the spectrum of the curvature *rate* over ``jw`` (the
 rate starts and ends at zero, so the transform needs no window), sampled at the control step.
 
-This is the tangent (linear) model at the road friction: in the linear range of the tyres it
-is the executed error (checked against the nonlinear plant in
+This is the tangent (linear) model at the road friction: in the linear range of the tyres it is
+the executed error (checked against the nonlinear plant in
 ``tests/control/test_tracking_prediction.py``); near the grip limit the car follows less well
-than it says. The planner's margin (:func:`tracking_model`) is the linear peak plus
-:func:`near_limit_excess` of the plan's peak lateral acceleration over mu g, u: 0 up to
-U_LINEAR, then E_LIMIT ((u - U_LINEAR) / (0.94 - U_LINEAR))^2, E_LIMIT at the planner's
-ceiling 0.94. It is the envelope (within 1.2 mm) of executed minus linear peak error measured
-on the default (single-track) plant over the ``paper-scenario-1`` grid 50-130 km/h, 20-80 m,
-mu 0.3-0.9: at most 0.005 m below u = 0.5, 0.023 m at 0.65-0.75, 0.065 m at 0.83 and 0.04 to
-0.14 m at 0.94. The margin's linear part is robust to the car: the worst over the tyre
-uncertainty of :func:`stiffness_variants` (the CommonRoad cars' tyres differ from the design's
-by 1.6 and 0.87 times; the nominal prediction misses their error by 2-3 times, the envelope
-covers it, ``tests/control/test_tracking_prediction.py``).
+than it says. The body's yaw error from the path heading (eq. 4's dpsi) comes from the same loop
+(:meth:`~swerve.control.design.loops.CPCLoops.yaw_error_per_rho`); with e_cg it gives the
+footprint's excursion (:func:`bumper_excursion`). The planner's margin (:func:`tracking_model`)
+is the linear peak excursion plus :func:`near_limit_excess` of the plan's peak lateral
+acceleration over mu g, u: 0 up to U_LINEAR, then E_LIMIT ((u - U_LINEAR) / (0.94 -
+U_LINEAR))^2, E_LIMIT at the planner's ceiling 0.94. It is the envelope (within 1.2 mm) of
+executed minus linear peak error measured on the default (single-track) plant over the
+``paper-scenario-1`` grid 50-130 km/h, 20-80 m, mu 0.3-0.9: at most 0.005 m below u = 0.5, 0.023
+m at 0.65-0.75, 0.065 m at 0.83 and 0.04 to 0.14 m at 0.94. The margin's linear part is robust
+to the car: the worst over the tyre uncertainty of :func:`stiffness_variants` (the CommonRoad
+cars' tyres differ from the design's by 1.6 and 0.87 times; the nominal prediction misses their
+error by 2-3 times, the envelope covers it, ``tests/control/test_tracking_prediction.py``).
 """
 
 from __future__ import annotations
@@ -63,6 +65,14 @@ def stiffness_variants(vehicle) -> list:
     return out
 
 
+def bumper_excursion(e, dpsi, vehicle):
+    """Lateral excursion [m] of the footprint's front and rear from the planned footprint's,
+    the worse of the two: |e_cg + l dpsi| at the front bumper (l the CoG's distance to it),
+    |e_cg - l' dpsi| at the rear (small yaw errors; the corners add w/2 (1 - cos dpsi))."""
+    return np.maximum(np.abs(e + vehicle.cog_to_front * dpsi),
+                      np.abs(e - vehicle.cog_to_rear * dpsi))
+
+
 def near_limit_excess(u: float) -> float:
     """The stated near-limit correction [m] added to the linear peak at a_y / (mu g) = ``u``."""
     if u <= U_LINEAR:
@@ -82,16 +92,34 @@ class TrackingPredictor:
     robust: bool = False
     _cache: dict = field(default_factory=dict, repr=False)
 
-    def _response(self, n: int, vehicle=None) -> np.ndarray:
+    def _response(self, n: int, vehicle=None, yaw: bool = False) -> np.ndarray:
         """E(jw) / (jw) on the rfft grid of n samples (0 at w = 0), on ``vehicle`` (None: the
-        design's)."""
-        key = (n, vehicle)
+        design's); ``yaw``: (D(jw) - D(0)) / (jw) for the body's yaw error D = dpsi / rho
+        (D(0) = -beta / rho of steady cornering is not 0: that part is applied in time,
+        :meth:`yaw_dc`, so that the transform's circular wrap does not turn a plan that ends
+        on another curvature than it starts into a ramp)."""
+        key = (n, vehicle, yaw)
         if key not in self._cache:
             w = 2.0 * math.pi * np.fft.rfftfreq(n, DT)
             out = np.zeros(len(w), dtype=complex)
             loops = self.design.loops(v=self.v, vehicle=vehicle)
-            out[1:] = loops.error_per_rho(w[1:], self.design.T_r) / (1j * w[1:])
+            if yaw:
+                out[1:] = (loops.yaw_error_per_rho(w[1:], self.design.T_r)
+                           - self.yaw_dc(vehicle)) / (1j * w[1:])
+                out[0] = out[1].real  # the limit at w -> 0 (the response is continuous)
+            else:
+                out[1:] = loops.error_per_rho(w[1:], self.design.T_r) / (1j * w[1:])
             self._cache[key] = out
+        return self._cache[key]
+
+    def yaw_dc(self, vehicle=None) -> float:
+        """D(0) [m]: the body's steady yaw error per unit path curvature, minus the steady side
+        slip per curvature (the course follows the path), on ``vehicle``."""
+        key = ("yaw_dc", vehicle)
+        if key not in self._cache:
+            loops = self.design.loops(v=self.v, vehicle=vehicle)
+            self._cache[key] = float(loops.yaw_error_per_rho(np.array([1e-6]),
+                                                             self.design.T_r)[0].real)
         return self._cache[key]
 
     @staticmethod
@@ -122,27 +150,43 @@ class TrackingPredictor:
         _, e = self.linear_error(path)
         return float(np.max(np.abs(e)))
 
+    def _variants(self) -> list:
+        return stiffness_variants(self.design.vehicle) if self.robust else [None]
+
     def responses(self, n: int) -> np.ndarray:
-        """The responses of :meth:`footprint_error` stacked (one row per variant), cached."""
+        """The responses of :meth:`footprint_error` stacked, cached: one row per variant of
+        e_cg, then one per variant of the body's yaw error."""
         if (n, "stack") not in self._cache:
-            variants = stiffness_variants(self.design.vehicle) if self.robust else [None]
-            self._cache[(n, "stack")] = np.stack([self._response(n, var) for var in variants])
+            variants = self._variants()
+            self._cache[(n, "stack")] = np.stack(
+                [self._response(n, var) for var in variants]
+                + [self._response(n, var, yaw=True) for var in variants])
         return self._cache[(n, "stack")]
+
+    def yaw_dcs(self) -> np.ndarray:
+        """:meth:`yaw_dc` of every variant (a column)."""
+        if "yaw_dcs" not in self._cache:
+            self._cache["yaw_dcs"] = np.array([[self.yaw_dc(var)] for var in self._variants()])
+        return self._cache["yaw_dcs"]
 
     def footprint_error(self, path, nominal: bool = False) -> float:
         """Predicted peak lateral excursion [m] of the car's footprint from the planned one:
-        |e_cg| plus the heading error de/ds = (de/dt) / v times the CoG's distance to the
-        farther bumper (a yawed footprint's corner moves that much more); with ``robust`` the
-        worst over the car's :func:`stiffness_variants` (``nominal``: the design's car only)."""
+        :func:`bumper_excursion` of e_cg and the body's yaw error from the path heading (eq.
+        4's dpsi: the course error de/ds less the side slip, for the planned footprint is
+        aligned with the path and the car's body is turned from its course by its slip); with
+        ``robust`` the worst over the car's :func:`stiffness_variants` (``nominal``: the
+        design's car only)."""
         return self._footprint(*self._sampled(path), nominal)
 
     def _footprint(self, n: int, keep: np.ndarray, rho: np.ndarray, nominal: bool) -> float:
         resp = self.responses(n)
-        e = self._errors(n, keep, rho, resp[:1] if nominal else resp)
-        veh = self.design.vehicle
-        d = max(veh.cog_to_front, veh.cog_to_rear)
-        de = np.abs(np.diff(e, axis=1, prepend=e[:, :1])) / DT
-        return float(np.max(np.abs(e) + d * de / self.v))
+        k = resp.shape[0] // 2
+        rows = resp[[0, k]] if nominal else resp
+        out = self._errors(n, keep, rho, rows)
+        m = out.shape[0] // 2
+        dc = self.yaw_dcs()[:1] if nominal else self.yaw_dcs()
+        e, dpsi = out[:m], out[m:] + dc * (rho[keep] - rho[0])
+        return float(np.max(bumper_excursion(e, dpsi, self.design.vehicle)))
 
     def margin(self, path, nominal: bool = False) -> float:
         """The planner's tracking margin [m] for ``path``: the predicted footprint error plus
@@ -184,4 +228,4 @@ def tracking_model(design):
 
 
 __all__ = ["DT", "E_LIMIT", "PAD_S", "U_CEILING", "U_LINEAR", "TrackingPredictor",
-           "near_limit_excess", "tracking_model"]
+           "bumper_excursion", "near_limit_excess", "tracking_model"]

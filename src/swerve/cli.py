@@ -59,10 +59,14 @@ def design(
     actuator_damping: Annotated[float, typer.Option(help="Actuator damping ratio.")] = 0.203,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     plots: Annotated[Path | None, typer.Option(help="Write the design figures here.")] = None,
+    plant: Annotated[str, typer.Option(help="Plant the planner's ceiling is validated on "
+                                            "(the car as simulated).")] = "single-track",
 ) -> None:
-    """Design the curvature preview controller: loops, margins, T_r, f_bw and T_min."""
+    """Design the curvature preview controller: loops, margins, T_r, f_bw and T_min, and the
+    planner's lateral-acceleration ceiling where it is validated to track."""
     from swerve.control.design import design_cpc, design_summary_json
-    from swerve.vehicle import ActuatorParams, get_preset
+    from swerve.sim.ceiling import validated_ceiling
+    from swerve.vehicle import PLANTS, ActuatorParams, get_preset
 
     try:
         import math
@@ -72,10 +76,15 @@ def design(
         veh = get_preset(vehicle)
         act = ActuatorParams(natural_freq_hz=actuator_hz, damping=actuator_damping,
                              delay_s=actuator_delay)
+        if plant not in PLANTS:
+            raise SwerveError(f"--plant must be one of {', '.join(PLANTS)}, got {plant!r}")
         d = design_cpc(veh, act, v=speed_kmh / 3.6, mu=mu)
+        ceiling = validated_ceiling(d, plant)
     except SwerveError as e:
         _fail(e)
     summary = design_summary_json(d)
+    summary["planner_ceiling"] = {**ceiling.to_dict(), "g": ceiling.u * mu,
+                                  "text": ceiling.describe(mu)}
     if plots is not None:
         from swerve.report.design_plots import plot_design
 
@@ -111,6 +120,9 @@ def _print_design(s: dict) -> None:
                   f"1/(m s) of curvature rate; planner bound rho_rate_max "
                   f"{st['rho_rate_max_1pms']:.3g} 1/(m s) ({st['rate_use']:g} x "
                   f"{st['max_steer_rate_radps']:g} rad/s)")
+    c = s.get("planner_ceiling")
+    if c:
+        t.add_row("planner ceiling", c["text"])
     Console().print(t)
     for n in s.get("notes", []):
         Console().print(f"- {n}")

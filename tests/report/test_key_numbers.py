@@ -219,3 +219,13 @@ def test_a_released_brake_is_said_in_the_outcome_row():
     assert r["outcome"] == ("braked, last plan: braking, brake released at 2.31 s (down to the "
                             "threat's speed)")
     assert "released" not in _rows({"outcome": "braked", "brake_released_s": []})["outcome"]
+
+
+def test_the_planner_ceiling_is_said_with_the_controller():
+    r = _rows({"T_min_s": 1.26, "T_r_s": 0.2, "accel_ceiling": 0.83,
+               "accel_ceiling_validated": {"plant": "commonroad-mb", "trials": []}})
+    assert r["controller"] == ("T_min 1.260 s, T_r 0.200 s; planner ceiling 0.83 x mu g "
+                               "(validated on the commonroad-mb plant)")
+    r = _rows({"T_min_s": 1.26, "T_r_s": 0.2, "accel_ceiling": 0.94,
+               "accel_ceiling_validated": None})
+    assert r["controller"].endswith("planner ceiling 0.94 x mu g (the paper's budget)")

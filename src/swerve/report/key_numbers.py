@@ -210,8 +210,14 @@ def _plans(s: dict) -> Line | None:
 def _controller(s: dict) -> Line | None:
     if not ("T_min_s" in s or "T_r_s" in s):
         return None
-    return ("controller", f"T_min {_q(s.get('T_min_s'), 's', 3)}, "
-                          f"T_r {_q(s.get('T_r_s'), 's', 3)}", "")
+    text = f"T_min {_q(s.get('T_min_s'), 's', 3)}, T_r {_q(s.get('T_r_s'), 's', 3)}"
+    u = _num(s.get("accel_ceiling"))
+    if u is not None:
+        v = s.get("accel_ceiling_validated")
+        how = (f"validated on the {v['plant']} plant" if isinstance(v, dict) and "plant" in v
+               else "the paper's budget")
+        text += f"; planner ceiling {u:.2f} x mu g ({how})"
+    return ("controller", text, "")
 
 
 def _plant(s: dict) -> Line | None:

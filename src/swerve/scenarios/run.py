@@ -47,6 +47,7 @@ from swerve.road import Path
 from swerve.scenarios.schema import Scenario
 from swerve.sim import simulate
 from swerve.sim.braking import braking_deceleration
+from swerve.sim.ceiling import U_MAX, validated_ceiling
 from swerve.sim.clearance import collisions, densify, footprint_clearance, rectangles
 from swerve.sim.result import SimResult
 from swerve.sim.supervisor import (  # noqa: F401  (re-exported: the run's public names)
@@ -257,7 +258,15 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
         raise ValueError(f"design is for v = {design.v:g} m/s, mu = {design.mu:g} and its own "
                          f"vehicle and actuator, not this case's (v = {v0:g} m/s, mu = {mu:g})")
     T_min = sc.planner.min_period_s or design.T_min
+    plant_name = plant or sc.plant.model
+    # the error-aware planner's ceiling: where the CPC on this car (the run's plant) is
+    # validated to track as the planner promises (swerve.sim.ceiling); the paper's planner
+    # (error_aware = false) and another tracker keep the paper's 0.94 mu g
+    ceiling = (validated_ceiling(design, plant_name, T_min)
+               if sc.planner.error_aware and (sc.controller.name or DEFAULT_TRACKER) == "cpc"
+               and hasattr(design, "loops") else None)
     config = PlannerConfig(mu=mu, T_min=T_min, T_r=design.T_r, y_safe=sc.planner.safety_margin_m,
+                           accel_margin=ceiling.u if ceiling is not None else U_MAX,
                            policy=sc.planner.policy, rho_rate_max=curvature_rate_limit(design),
                            rho_lock=curvature_lock_limit(design), latency_s=planner_latency(sc),
                            lateral_horizon_s=sc.planner.lateral_horizon_s)
@@ -276,7 +285,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
                          "supervisor_factory")
     else:
         sup = supervisor_factory(case, vehicle, design, config, ctrl)
-    pl = make_plant(plant or sc.plant.model, vehicle, act, mu=mu)
+    pl = make_plant(plant_name, vehicle, act, mu=mu)
     if isinstance(sup, Supervisor):  # the planner's braking is what this car's brakes deliver
         sup.a_brake_car = braking_deceleration(pl)
 
@@ -294,6 +303,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
                    until=_RunEnd(case, vehicle, sup),
                    settle=SETTLE_S if sc.ego.steady_cornering else 0.0)
     run = _judge(case, res, design, vehicle, sup, pl.name)
+    run.summary["accel_ceiling"] = config.accel_margin
+    run.summary["accel_ceiling_validated"] = None if ceiling is None else ceiling.to_dict()
     if on_judged is not None:  # e.g. write the run's files before any oracle can fail
         on_judged(run)
     run.summary["oracles"] = run_oracles(run, commonroad=oracles)

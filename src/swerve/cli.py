@@ -7,6 +7,7 @@ and logs go to stderr. Invalid input exits with code 2 and a one-line message na
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -519,6 +520,78 @@ def _default_workers() -> int:
     import os
 
     return (os.cpu_count() or 1) if importlib.util.find_spec("dask") else 1
+
+
+@app.command()
+def campaign(
+    campaign_file: Annotated[Path, typer.Argument(help="The campaign TOML: [campaign] scenario "
+                                                       "(and plant), [axes].")],
+    out: Annotated[Path | None, typer.Option(
+        help="Output folder (default out/campaign-NAME): rows/ (Parquet), campaign.json, "
+             "campaign.html; a re-run resumes it.")] = None,
+    workers: Annotated[int | None, typer.Option(
+        help="Worker processes of the in-process Dask LocalCluster (default: the CPU "
+             "count).")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        help="Run on an existing Dask cluster: tcp://HOST:PORT.")] = None,
+    oracles: Annotated[bool, typer.Option(
+        "--oracles", help="Also judge every point with the CommonRoad drivability "
+                          "checker.")] = False,
+    json_out: Annotated[bool, typer.Option(
+        "--json", help='Print {"points", "done", "counts", "wall_time_s"}.')] = False,
+) -> None:
+    """Closed-loop runs of a scenario over many axes (speed, gap, friction, design mismatch,
+    actuator, tyres, sensors, tracks, plant) on a Dask cluster, streamed to Parquet."""
+    from swerve.scenarios.campaign import load_campaign, run_campaign
+    from swerve.scenarios.names import safe_name
+
+    try:
+        camp = load_campaign(campaign_file)
+        n = workers if workers is not None else (os.cpu_count() or 1)
+        if not 1 <= n <= 256:
+            raise SwerveError(f"--workers must be in [1, 256], got {n}")
+        if scheduler is not None and not scheduler.startswith(("tcp://", "tls://", "inproc://")):
+            raise SwerveError(f"--scheduler must be an address like tcp://HOST:PORT, got "
+                              f"{scheduler!r}")
+        folder = out or Path("out") / f"campaign-{safe_name(camp.name)}"
+    except SwerveError as e:
+        _fail(e)
+    err.print(f"{camp.name}: {camp.n_points} points over {', '.join(camp.axes) or 'no axes'}"
+              f"; {'scheduler ' + scheduler if scheduler else f'{n} local worker(s)'}")
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.fields[rate]}"), TimeRemainingColumn(), console=err,
+                  transient=True) as bar:
+        task = bar.add_task(f"campaign {camp.name}", total=camp.n_points, rate="")
+        t0 = [None, 0]
+
+        def progress(done: int, total: int) -> None:
+            import time
+
+            if t0[0] is None:
+                t0[0], t0[1] = time.perf_counter(), done
+            dt = time.perf_counter() - t0[0]
+            rate = f"{(done - t0[1]) / dt:.1f} points/s" if dt > 0 and done > t0[1] else ""
+            bar.update(task, completed=done, total=total, rate=rate)
+
+        try:
+            res = run_campaign(camp, folder, workers=n, scheduler=scheduler, oracles=oracles,
+                               progress=progress)
+        except SwerveError as e:
+            _fail(e)
+    if json_out:
+        _print_json(res)
+    else:
+        err.print(f"{res['done']}/{res['points']} points: "
+                  + ", ".join(f"{k} {v}" for k, v in res["counts"].items() if v)
+                  + f"; wrote {folder}")
 
 
 @app.command()

@@ -49,6 +49,7 @@ from swerve.sim import simulate
 from swerve.sim.braking import braking_deceleration
 from swerve.sim.ceiling import U_MAX, validated_ceiling
 from swerve.sim.clearance import collisions, densify, footprint_clearance, rectangles
+from swerve.sim.perturb import Perturbation
 from swerve.sim.result import SimResult
 from swerve.sim.supervisor import (  # noqa: F401  (re-exported: the run's public names)
     CURVATURE_WINDOW_M,
@@ -236,7 +237,8 @@ def _initial_reference(case: Case, vehicle) -> Path:
 def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
              supervisor_factory: SupervisorFactory | None = None,
              progress=None, oracles: bool = True, design=None,
-             on_judged: Callable[[RunResult], object] | None = None) -> RunResult:
+             on_judged: Callable[[RunResult], object] | None = None,
+             perturb: Perturbation | None = None) -> RunResult:
     """Design, simulate and judge one case; ``static_only`` swaps in the Fig. 20 plan.
 
     ``supervisor_factory`` replaces swerve's planning layer (None: :class:`Supervisor`).
@@ -245,6 +247,10 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     vehicle, actuator, speed and friction (a sweep reuses one across obstacle gaps); None
     designs it here. ``on_judged(run)`` is called once the run is judged, before the oracles
     (``swerve run`` writes its files there, so that nothing is lost if an oracle fails).
+    ``perturb``: how the car, its sensors and the tracks differ from the design's
+    (:class:`swerve.sim.perturb.Perturbation`, a campaign's mismatch axes); with it ``design``
+    may be for another friction than the road's (the controller and the planner assume the
+    design's).
     """
     sc = case.scenario
     vehicle = sc.vehicle.params()
@@ -254,9 +260,11 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     if design is None:
         design = design_cpc(vehicle, act, v=v0, mu=mu)
     elif (design.vehicle != vehicle or design.actuator != act
-          or not math.isclose(design.v, v0, rel_tol=1e-9) or design.mu != mu):
+          or not math.isclose(design.v, v0, rel_tol=1e-9)
+          or (design.mu != mu and perturb is None)):
         raise ValueError(f"design is for v = {design.v:g} m/s, mu = {design.mu:g} and its own "
                          f"vehicle and actuator, not this case's (v = {v0:g} m/s, mu = {mu:g})")
+    mu = design.mu  # what the controller and the planner assume (the road's, unperturbed)
     T_min = sc.planner.min_period_s or design.T_min
     plant_name = plant or sc.plant.model
     # the error-aware planner's ceiling: where the CPC on this car (the run's plant) is
@@ -285,9 +293,15 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
                          "supervisor_factory")
     else:
         sup = supervisor_factory(case, vehicle, design, config, ctrl)
-    pl = make_plant(plant_name, vehicle, act, mu=mu)
+    pert = perturb or Perturbation()
+    pl = make_plant(plant_name, pert.car(vehicle, plant_name), pert.actuator or act,
+                    mu=sc.road.friction)
+    if isinstance(sup, Supervisor):
+        sup.flicker = pert.tracker()
     if isinstance(sup, Supervisor):  # the planner's braking is what this car's brakes deliver
-        sup.a_brake_car = braking_deceleration(pl)
+        # (the car as designed for: a perturbed car's own brakes are what the planner misjudges)
+        sup.a_brake_car = braking_deceleration(
+            pl if perturb is None else make_plant(plant_name, vehicle, act, mu=design.mu))
 
     def hook(t, out, m):
         if progress is not None:
@@ -300,7 +314,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     heading0 = case.heading_offset + (p_road - float(lane.psi[0]))
     res = simulate(pl, ctrl, lane, duration=duration, v0=v0, heading_offset=heading0,
                    hook=hook, hook_path=True, stop_at_standstill=False,
-                   until=_RunEnd(case, vehicle, sup),
+                   until=_RunEnd(case, vehicle, sup), sensor=pert.sensor(),
                    settle=SETTLE_S if sc.ego.steady_cornering else 0.0)
     run = _judge(case, res, design, vehicle, sup, pl.name)
     run.summary["accel_ceiling"] = config.accel_margin

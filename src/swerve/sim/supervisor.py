@@ -101,6 +101,8 @@ class Supervisor:
         self.road, self.limits, self.tracks, self.ctrl = (case.road, case.limits,
                                                           list(case.tracks), controller)
         self.transform = transform
+        # a flickering tracker (swerve.sim.perturb.Perturbation.tracker): None reports exactly
+        self.flicker = None
         self.v0 = case.v0
         self.events: list[PlanEvent] = []
         self.latencies: list[float] = []
@@ -216,7 +218,8 @@ class Supervisor:
                           curvature_min=lo, curvature_max=hi)
 
     def _obstacles(self, t: float, ego: EgoState) -> list[Obstacle]:
-        return tracker_report(self.tracks, t, ego)
+        obs = tracker_report(self.tracks, t, ego)
+        return obs if self.flicker is None else self.flicker(obs)
 
     def _brake(self, m) -> float:
         """Full braking, less on a bend: each axle keeps lateral grip for the path (ESC-like)."""

@@ -1,0 +1,99 @@
+"""``campaign.html`` and its figures: what a campaign's points did, over its axes."""
+
+from __future__ import annotations
+
+import html
+import math
+from pathlib import Path
+
+OUTCOME_COLOURS = {"avoided": "#2a8a3a", "braked": "#c78a00", "no_threat": "#7fb3d5",
+                   "collision": "#b3261e", "plant_error": "#6a1b9a", "refused": "#9e9e9e"}
+UNITS = {"speed_kmh": "km/h", "gap_m": "m", "mu": "", "design_mu": "",
+         "obstacle_lateral_speed_mps": "m/s", "detection_delay_s": "s", "actuator_delay_s": "s",
+         "actuator_hz": "Hz", "stiffness_scale": "", "gyro_bias_radps": "rad/s",
+         "position_noise_m": "m", "track_dropout": "", "track_jitter_m": "m", "seed": ""}
+
+
+NAMES = {"speed_kmh": "ego speed", "gap_m": "obstacle gap", "mu": "road friction",
+         "design_mu": "friction designed for", "obstacle_lateral_speed_mps":
+         "obstacle lateral speed", "detection_delay_s": "detection delay",
+         "actuator_delay_s": "actuator delay", "actuator_hz": "actuator bandwidth",
+         "stiffness_scale": "cornering stiffness scale", "gyro_bias_radps": "yaw-rate bias",
+         "position_noise_m": "lateral position noise", "track_dropout": "track dropout",
+         "track_jitter_m": "track jitter", "seed": "seed"}
+
+
+def _label(axis: str) -> str:
+    u = UNITS.get(axis, "")
+    return NAMES.get(axis, axis) + (f" [{u}]" if u else "")
+
+
+def plot_outcome_map(rows: list[dict], camp, out: Path) -> list[Path]:
+    """``campaign_map.png``: the share of each outcome at every value pair of the first two
+    varied numeric axes (all other axes pooled); nothing if fewer than two axes vary."""
+    varied = [k for k, v in camp.axes.items() if len(v) > 1 and k != "plant"]
+    if len(varied) < 2 or not rows:
+        return []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax_x, ax_y = varied[0], varied[1]
+    xs, ys = list(camp.axes[ax_x]), list(camp.axes[ax_y])
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    dx = min((b - a for a, b in zip(xs, xs[1:], strict=False)), default=1.0)
+    dy = min((b - a for a, b in zip(ys, ys[1:], strict=False)), default=1.0)
+    for x in xs:
+        for y in ys:
+            rs = [r for r in rows if r.get(ax_x) == x and r.get(ax_y) == y]
+            if not rs:
+                continue
+            left = x - 0.4 * dx
+            for outcome, colour in OUTCOME_COLOURS.items():
+                share = sum(r["outcome"] == outcome for r in rs) / len(rs)
+                if share > 0.0:
+                    ax.bar(left + 0.4 * dx * share, 0.8 * dy, width=0.8 * dx * share,
+                           bottom=y - 0.4 * dy, color=colour, edgecolor="none")
+                    left += 0.8 * dx * share
+    for outcome, colour in OUTCOME_COLOURS.items():
+        ax.bar([math.nan], [math.nan], color=colour, label=outcome.replace("_", " "))
+    ax.set_xlabel(_label(ax_x))
+    ax.set_ylabel(_label(ax_y))
+    pooled = [k for k in camp.axes if k not in (ax_x, ax_y) and len(camp.axes[k]) > 1]
+    ax.set_title(f"{camp.name}: outcome share per point"
+                 + (f" (pooled over {', '.join(pooled)})" if pooled else ""))
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    fig.tight_layout()
+    path = out / "campaign_map.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def write_campaign_html(info: dict, figures: list[Path], path: Path) -> Path:
+    """The campaign's report: what was run, the counts per outcome, the figures."""
+    e = html.escape
+    counts = "".join(f"<tr><td>{e(k.replace('_', ' '))}</td><td>{v}</td></tr>"
+                     for k, v in info["counts"].items())
+    axes = "".join(f"<tr><td>{e(k)}</td><td>{e(', '.join(f'{x:g}' if isinstance(x, float) else str(x) for x in v))}</td></tr>"  # noqa: E501
+                   for k, v in info["axes"].items())
+    figs = "".join(f'<figure><img src="{e(f.name)}"><figcaption>{e(f.stem)}</figcaption>'
+                   f"</figure>" for f in figures)
+    where = (f"scheduler {e(str(info['scheduler']))}" if info.get("scheduler")
+             else f"{info.get('workers')} local worker(s)")
+    path.write_text(
+        "<!doctype html><meta charset='utf-8'><title>swerve campaign: "
+        f"{e(info['name'])}</title><body style='font-family:system-ui;max-width:1100px;"
+        f"margin:2rem auto'><h1>swerve campaign: {e(info['name'])}</h1>"
+        f"<p>scenario {e(info['scenario'])}, plant {e(str(info['plant'] or 'the scenario'))}"
+        f"; {info['done']} of {info['points']} points done on {where} in "
+        f"{info['wall_time_s']:.1f} s (this invocation); swerve {e(info['swerve_version'])}</p>"
+        f"<h2>Outcomes</h2><table border=1 cellpadding=4>{counts}</table>"
+        f"<h2>Axes</h2><table border=1 cellpadding=4>{axes}</table>{figs}"
+        f"<h2>Campaign file</h2><pre>{e(info['campaign_file'])}</pre></body>",
+        encoding="utf-8")
+    return path
+
+
+__all__ = ["plot_outcome_map", "write_campaign_html"]

@@ -1,0 +1,135 @@
+"""``swerve campaign``: many axes on a Dask cluster, rows streamed to Parquet, resumable.
+
+The distributed test starts a real ``dask scheduler`` and two ``dask worker`` processes on
+127.0.0.1, runs a small campaign through ``--scheduler``, kills it once some rows are written,
+resumes it, and must get the rows of an uninterrupted in-process (LocalCluster) run.
+"""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from swerve.cli import app
+from swerve.scenarios.campaign import load_campaign, point_key, read_rows, run_campaign
+
+pytest.importorskip("distributed")
+pytest.importorskip("pyarrow")
+
+CAMPAIGN = """
+[campaign]
+scenario = "paper-scenario-1"
+chunk_size = 1
+[axes]
+gap_m = [30, 40, 50]
+gyro_bias_radps = [0.0, 0.01]
+"""
+BIN = Path(sys.executable).parent
+
+
+def _write(tmp_path, text=CAMPAIGN, name="c.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _key(rows):
+    return sorted(rows, key=lambda r: r["point_key"])
+
+
+def test_points_are_the_axes_product_and_keys_are_stable(tmp_path):
+    c = load_campaign(_write(tmp_path))
+    pts = list(c.points())
+    assert c.n_points == len(pts) == 6
+    assert pts[0] == {"gap_m": 30.0, "gyro_bias_radps": 0.0}
+    assert len({point_key(p) for p in pts}) == 6
+    assert point_key({"gyro_bias_radps": 0.0, "gap_m": 30.0}) == point_key(pts[0])
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nspeed = [1]\n", "axes.speed"),
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nmu = [0.5, -1]\n", "axes.mu"),
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\ngap_m = '10:5:1'\n", "axes.gap_m"),
+    ("[campaign]\nscenario='paper-scenario-1'\nworkers=2\n", "campaign.workers"),
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nplant = ['bicycle']\n", "axes.plant"),
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nseed = [0.5]\n", "axes.seed"),
+    ("[campaign]\n[axes]\n", "scenario"),
+])
+def test_bad_campaign_files_exit_2_naming_the_key(tmp_path, text, key):
+    res = CliRunner().invoke(app, ["campaign", str(_write(tmp_path, text))])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and key in lines[0], lines
+
+
+def test_a_binary_campaign_file_exits_2(tmp_path):
+    p = tmp_path / "bin.toml"
+    p.write_bytes(b"\x00\xff\xfe binary")
+    res = CliRunner().invoke(app, ["campaign", str(p)])
+    assert res.exit_code == 2 and "bin.toml" in res.output
+
+
+def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_path):
+    camp_file = _write(tmp_path)
+    ref = run_campaign(load_campaign(camp_file), tmp_path / "ref", workers=1)
+    assert ref["done"] == ref["points"] == 6
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port",
+                               str(port), "--dashboard-address", ":0"], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)]
+    try:
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [str(BIN / "dask"), "worker", addr, "--nworkers", "1", "--nthreads", "1",
+                 "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL, start_new_session=True))
+        out = tmp_path / "dist"
+        cmd = [str(BIN / "swerve"), "campaign", str(camp_file), "--out", str(out),
+               "--scheduler", addr, "--json"]
+        run = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                               start_new_session=True)
+        deadline = time.monotonic() + 120.0
+        while time.monotonic() < deadline and run.poll() is None:
+            if len(list((out / "rows").glob("part-*.parquet"))) >= 2:
+                break
+            time.sleep(0.05)
+        assert run.poll() is None, "the campaign ended before it could be interrupted"
+        os.killpg(run.pid, signal.SIGKILL)
+        run.wait()
+        partial = read_rows(out)
+        assert 2 <= len(partial) < 6
+        res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=180)
+        assert res.returncode == 0, res.stderr
+        summary = json.loads(res.stdout)
+        assert summary["points"] == summary["done"] == 6
+        assert sum(summary["counts"].values()) == 6
+        rows = read_rows(out)
+        assert len(rows) == 6  # nothing run twice
+        assert _key(rows) == _key(read_rows(tmp_path / "ref"))
+        info = json.loads((out / "campaign.json").read_text())
+        assert info["scheduler"] == addr and info["swerve_version"]
+        assert (out / "campaign.toml").read_text() == CAMPAIGN
+        assert (out / "campaign.html").stat().st_size > 0
+    finally:
+        for p in procs:
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait()

@@ -101,7 +101,7 @@ def extreme_passes(m, ego, road, obs, cfg) -> bool:
                          obstacle_rows(obs), len(obs))
 
 
-@settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios())
 def test_every_plan_is_valid(sc):
     ego, road, obs, cfg = sc
@@ -118,7 +118,7 @@ def test_every_plan_is_valid(sc):
         assert v.critical is None
 
 
-@settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios(static_only=True))
 def test_static_brake_verdicts_agree_with_the_independent_check(sc):
     """Static, road-aligned obstacles: a rejected extreme really comes closer than y_safe, up

@@ -126,6 +126,9 @@ def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_
         assert info["scheduler"] == addr and info["swerve_version"]
         assert (out / "campaign.toml").read_text() == CAMPAIGN
         assert (out / "campaign.html").stat().st_size > 0
+        # gyro bias is a mismatch axis: its guarantees rows and distributions are drawn
+        assert [g["value"] for g in info["guarantees"]] == [0.0, 0.01]
+        assert (out / "campaign_gyro_bias_radps.png").stat().st_size > 0
     finally:
         for p in procs:
             try:

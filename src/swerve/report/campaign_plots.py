@@ -71,6 +71,70 @@ def plot_outcome_map(rows: list[dict], camp, out: Path) -> list[Path]:
     return [path]
 
 
+MISMATCH = ("design_mu", "mu", "actuator_delay_s", "actuator_hz", "stiffness_scale",
+            "gyro_bias_radps", "position_noise_m", "track_dropout", "track_jitter_m",
+            "detection_delay_s", "obstacle_lateral_speed_mps")
+"""Axes over which the guarantees table and the distributions are drawn (the world against the
+design), in this order."""
+
+
+def guarantees(rows: list[dict], camp, y_safe: float = 0.3) -> list[dict]:
+    """Per varied mismatch axis and value: the points, how many swerves (an ``Avoid``) ended
+    in a collision or a plant error, how many avoided runs cleared by less than y_safe - 1 cm,
+    and whether both guarantees still hold there."""
+    out = []
+    for axis in MISMATCH:
+        vals = camp.axes.get(axis, ())
+        if len(vals) < 2:
+            continue
+        for val in vals:
+            rs = [r for r in rows if r.get(axis) == val]
+            bad_avoid = sum(1 for r in rs if r.get("verdict") == "avoid"
+                            and r["outcome"] in ("collision", "plant_error"))
+            below = sum(1 for r in rs if r["outcome"] == "avoided"
+                        and (r.get("min_clearance_m") or 0.0) < y_safe - 0.01)
+            out.append({"axis": axis, "value": val, "points": len(rs),
+                        "avoid_ended_in_collision": bad_avoid, "avoided_below_y_safe": below,
+                        "holds": bad_avoid == 0 and below == 0})
+    return out
+
+
+def plot_distributions(rows: list[dict], camp, out: Path) -> list[Path]:
+    """``campaign_<axis>.png`` per varied mismatch axis: the avoided runs' min clearance and
+    max tracking error at each of its values (box plots)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    for axis in MISMATCH:
+        vals = camp.axes.get(axis, ())
+        if len(vals) < 2:
+            continue
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+        for ax, key, label in ((a1, "min_clearance_m", "min clearance [m]"),
+                               (a2, "max_tracking_error_m", "max tracking error [m]")):
+            data = [[r[key] for r in rows if r.get(axis) == v and r["outcome"] == "avoided"
+                     and r.get(key) is not None] for v in vals]
+            pos = [i for i, d in enumerate(data) if d]
+            if pos:
+                ax.boxplot([data[i] for i in pos], positions=pos, widths=0.6)
+            ax.set_xticks(range(len(vals)), [f"{v:g}" for v in vals])
+            ax.set_xlabel(_label(axis))
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        a1.axhline(0.3, color="#b3261e", ls="--", lw=1, label="y_safe 0.3 m")
+        a1.legend(fontsize=8)
+        fig.suptitle(f"{camp.name}: avoided runs per {NAMES.get(axis, axis)}")
+        fig.tight_layout()
+        p = out / f"campaign_{axis}.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
 def write_campaign_html(info: dict, figures: list[Path], path: Path) -> Path:
     """The campaign's report: what was run, the counts per outcome, the figures."""
     e = html.escape
@@ -80,6 +144,17 @@ def write_campaign_html(info: dict, figures: list[Path], path: Path) -> Path:
                    for k, v in info["axes"].items())
     figs = "".join(f'<figure><img src="{e(f.name)}"><figcaption>{e(f.stem)}</figcaption>'
                    f"</figure>" for f in figures)
+    g = info.get("guarantees") or []
+    gtable = "" if not g else (
+        "<h2>Guarantees per mismatch</h2><p>no collision or plant error after an Avoid; every "
+        "avoided run clears by y_safe - 1 cm</p><table border=1 cellpadding=4><tr><th>axis"
+        "</th><th>value</th><th>points</th><th>Avoid ended in collision</th><th>avoided below "
+        "y_safe</th><th>holds</th></tr>" + "".join(
+            f"<tr><td>{e(NAMES.get(r['axis'], r['axis']))}</td><td>{r['value']:g}</td>"
+            f"<td>{r['points']}</td><td>{r['avoid_ended_in_collision']}</td>"
+            f"<td>{r['avoided_below_y_safe']}</td><td style='color:"
+            f"{'#2a8a3a' if r['holds'] else '#b3261e'}'>{'yes' if r['holds'] else 'no'}</td>"
+            f"</tr>" for r in g) + "</table>")
     where = (f"scheduler {e(str(info['scheduler']))}" if info.get("scheduler")
              else f"{info.get('workers')} local worker(s)")
     path.write_text(
@@ -90,10 +165,10 @@ def write_campaign_html(info: dict, figures: list[Path], path: Path) -> Path:
         f"; {info['done']} of {info['points']} points done on {where} in "
         f"{info['wall_time_s']:.1f} s (this invocation); swerve {e(info['swerve_version'])}</p>"
         f"<h2>Outcomes</h2><table border=1 cellpadding=4>{counts}</table>"
-        f"<h2>Axes</h2><table border=1 cellpadding=4>{axes}</table>{figs}"
+        f"{gtable}<h2>Axes</h2><table border=1 cellpadding=4>{axes}</table>{figs}"
         f"<h2>Campaign file</h2><pre>{e(info['campaign_file'])}</pre></body>",
         encoding="utf-8")
     return path
 
 
-__all__ = ["plot_outcome_map", "write_campaign_html"]
+__all__ = ["guarantees", "plot_distributions", "plot_outcome_map", "write_campaign_html"]

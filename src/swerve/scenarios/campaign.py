@@ -436,14 +436,21 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
 
 def _write_summary(camp: Campaign, out: Path, res: dict, rows: list[dict], workers, scheduler):
     from swerve import __version__
-    from swerve.report.campaign_plots import plot_outcome_map, write_campaign_html
+    from swerve.report.campaign_plots import (
+        guarantees,
+        plot_distributions,
+        plot_outcome_map,
+        write_campaign_html,
+    )
 
+    y_safe = _scenario(camp.scenario).planner.safety_margin_m
     info = {**res, "scenario": camp.scenario, "plant": camp.plant, "name": camp.name,
+            "guarantees": guarantees(rows, camp, y_safe),
             "axes": {k: list(v) for k, v in camp.axes.items()}, "chunk_size": camp.chunk_size,
             "workers": workers, "scheduler": scheduler, "swerve_version": __version__,
             "campaign_file": camp.text}
     (out / "campaign.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
-    figs = plot_outcome_map(rows, camp, out)
+    figs = plot_outcome_map(rows, camp, out) + plot_distributions(rows, camp, out)
     write_campaign_html(info, figs, out / "campaign.html")
 
 

@@ -622,6 +622,24 @@ def bench_sim(
                   f"(built-in is {res['speedup_vs_commonroad_std']:.1f}x faster)")
 
 
+@bench_app.command("campaign")
+def bench_campaign(
+    workers: Annotated[int, typer.Option(min=1, max=256, help="Dask worker processes.")] = 1,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Campaign throughput: 405 closed-loop points of paper-scenario-1 (single-track plant,
+    speed x gap x friction) per second of wall time, the designs timed apart."""
+    from swerve.scenarios.campaign import bench_campaign as run
+
+    res = run(workers)
+    if json_out:
+        _print_json(res)
+        return
+    err.print(f"{res['points']} points on {workers} worker(s): {res['runs_per_s']:.1f} runs/s "
+              f"({res['runs_per_s_per_worker']:.1f} per worker); {res['designs']} designs in "
+              f"{res['design_s_total']:.1f} s")
+
+
 @bench_app.command("plan")
 def bench_plan(
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,

@@ -136,3 +136,14 @@ def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_
             except ProcessLookupError:
                 pass
             p.wait()
+
+
+def test_bench_campaign_counts_its_points_and_times_designs_apart():
+    from swerve.scenarios.campaign import BENCH_AXES, bench_campaign
+
+    assert len(BENCH_AXES["speed_kmh"]) * len(BENCH_AXES["gap_m"]) * len(BENCH_AXES["mu"]) >= 400
+    res = bench_campaign(1, limit=4)
+    assert res["points"] == 4 and res["workers"] == 1
+    assert res["designs"] == 3  # (50 km/h, 10 m) at mu 0.5, 0.7, 0.9, then 15 m at 0.5
+    assert res["runs_per_s"] > 0.0 and res["runs_per_s_per_worker"] == res["runs_per_s"]
+    assert res["design_s_total"] > 0.0

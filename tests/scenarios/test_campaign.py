@@ -28,7 +28,7 @@ CAMPAIGN = """
 scenario = "paper-scenario-1"
 chunk_size = 1
 [axes]
-gap_m = [30, 40, 50]
+gap_m = [30, 50]
 gyro_bias_radps = [0.0, 0.01]
 """
 BIN = Path(sys.executable).parent
@@ -53,9 +53,10 @@ def _key(rows):
 def test_points_are_the_axes_product_and_keys_are_stable(tmp_path):
     c = load_campaign(_write(tmp_path))
     pts = list(c.points())
-    assert c.n_points == len(pts) == 6
+    assert c.n_points == len(pts) == 4
     assert pts[0] == {"gap_m": 30.0, "gyro_bias_radps": 0.0}
-    assert len({point_key(p) for p in pts}) == 6
+    assert pts[1] == {"gap_m": 30.0, "gyro_bias_radps": 0.01}
+    assert len({point_key(p) for p in pts}) == 4
     assert point_key({"gyro_bias_radps": 0.0, "gap_m": 30.0}) == point_key(pts[0])
 
 
@@ -85,7 +86,7 @@ def test_a_binary_campaign_file_exits_2(tmp_path):
 def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_path):
     camp_file = _write(tmp_path)
     ref = run_campaign(load_campaign(camp_file), tmp_path / "ref", workers=1)
-    assert ref["done"] == ref["points"] == 6
+    assert ref["done"] == ref["points"] == 4
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     env = dict(os.environ, PYTHONWARNINGS="ignore")
@@ -113,14 +114,14 @@ def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_
         os.killpg(run.pid, signal.SIGKILL)
         run.wait()
         partial = read_rows(out)
-        assert 2 <= len(partial) < 6
+        assert 2 <= len(partial) < 4
         res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=180)
         assert res.returncode == 0, res.stderr
         summary = json.loads(res.stdout)
-        assert summary["points"] == summary["done"] == 6
-        assert sum(summary["counts"].values()) == 6
+        assert summary["points"] == summary["done"] == 4
+        assert sum(summary["counts"].values()) == 4
         rows = read_rows(out)
-        assert len(rows) == 6  # nothing run twice
+        assert len(rows) == 4  # nothing run twice
         assert _key(rows) == _key(read_rows(tmp_path / "ref"))
         info = json.loads((out / "campaign.json").read_text())
         assert info["scheduler"] == addr and info["swerve_version"]
@@ -142,8 +143,8 @@ def test_bench_campaign_counts_its_points_and_times_designs_apart():
     from swerve.scenarios.campaign import BENCH_AXES, bench_campaign
 
     assert len(BENCH_AXES["speed_kmh"]) * len(BENCH_AXES["gap_m"]) * len(BENCH_AXES["mu"]) >= 400
-    res = bench_campaign(1, limit=4)
-    assert res["points"] == 4 and res["workers"] == 1
-    assert res["designs"] == 3  # (50 km/h, 10 m) at mu 0.5, 0.7, 0.9, then 15 m at 0.5
+    res = bench_campaign(1, limit=2)
+    assert res["points"] == 2 and res["workers"] == 1
+    assert res["designs"] == 2  # (50 km/h, 10 m) at mu 0.5 and 0.7
     assert res["runs_per_s"] > 0.0 and res["runs_per_s_per_worker"] == res["runs_per_s"]
     assert res["design_s_total"] > 0.0

@@ -27,7 +27,7 @@ browser:
 	    chromium chromium-driver >/dev/null) || echo "chromium could not be installed"; \
 	else echo "chromium missing and not root: the browser test will be skipped"; fi
 
-# the suite runs on every core (pytest-xdist): about 3.7 min on 2 cores, 4.2 on a fresh clone
+# the suite runs on every core (pytest-xdist): about 4.0 min on 2 cores, 4.5 on a fresh clone
 # (numba compiles its kernels once)
 test: venv lint browser
 	$(VENV)/bin/pytest -q -n auto

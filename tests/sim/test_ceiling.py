@@ -72,3 +72,17 @@ def test_swerve_design_states_the_ceiling():
     assert "validated on the single-track plant" in c["text"]
     bad = CliRunner().invoke(app, ["design", "--plant", "bicycle"])
     assert bad.exit_code == 2 and "--plant" in bad.output
+
+
+def test_where_the_margin_itself_misses_the_ceiling_says_so():
+    """At 8 km/h the quickest lane shift (T_min 14 s, far below any cap) strays more than the
+    linear margin promises whatever the ceiling: lowering it would change nothing, so the
+    ceiling stays at the paper's budget, ``holds`` is False, and a run warns."""
+    c = validated_ceiling(_design(8.0, 0.9))
+    assert c.u == U_MAX and not c.holds
+    assert all(not t.ok for t in c.trials) and "NOT validated" in c.describe(0.9)
+    sc = Scenario.from_dict({"scenario": {"name": "slow", "duration_s": 3.0},
+                             "ego": {"speed_kmh": 8.0}, "obstacle": [{"x_m": 30.0}]})
+    s = run_case(case_from_scenario(sc), oracles=False).summary
+    assert s["accel_ceiling_validated"]["holds"] is False
+    assert any("not validated" in w for w in s["warnings"])

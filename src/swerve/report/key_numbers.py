@@ -214,8 +214,9 @@ def _controller(s: dict) -> Line | None:
     u = _num(s.get("accel_ceiling"))
     if u is not None:
         v = s.get("accel_ceiling_validated")
-        how = (f"validated on the {v['plant']} plant" if isinstance(v, dict) and "plant" in v
-               else "the paper's budget")
+        how = ("the paper's budget" if not (isinstance(v, dict) and "plant" in v) else
+               f"validated on the {v['plant']} plant" if v.get("holds", True) else
+               f"NOT validated on the {v['plant']} plant: the margin misses there")
         text += f"; planner ceiling {u:.2f} x mu g ({how})"
     return ("controller", text, "")
 

@@ -36,6 +36,7 @@ written at the end. The rows carry the axes' values and ``swerve sweep``'s row c
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -197,6 +198,7 @@ def _design_key(source: str, point: dict) -> tuple:
     return (round(float(v), 9), round(float(mu), 9))
 
 
+@functools.lru_cache(maxsize=64)
 def _base(source: str) -> tuple[float, float, float]:
     """(speed_kmh, friction, first obstacle gap) of the scenario as it stands."""
     if source.lower().endswith(".xml"):
@@ -221,6 +223,7 @@ def design_for(source: str, key: tuple):
     return design_cpc(sc.vehicle.params(), act, v=key[0] / 3.6, mu=key[1])
 
 
+@functools.lru_cache(maxsize=64)
 def _scenario(source: str):
     if source.lower().endswith(".xml"):
         from swerve.scenarios.commonroad_import import load_commonroad

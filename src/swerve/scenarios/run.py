@@ -319,6 +319,10 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     run = _judge(case, res, design, vehicle, sup, pl.name)
     run.summary["accel_ceiling"] = config.accel_margin
     run.summary["accel_ceiling_validated"] = None if ceiling is None else ceiling.to_dict()
+    if ceiling is not None and not ceiling.holds:
+        run.summary["warnings"].append(
+            f"the error-aware margin is not validated for this design on this car: "
+            f"{ceiling.describe(design.mu)}; its promised clearances may not be kept")
     if on_judged is not None:  # e.g. write the run's files before any oracle can fail
         on_judged(run)
     run.summary["oracles"] = run_oracles(run, commonroad=oracles)

@@ -69,6 +69,7 @@ class Trial:
     steer_limited: bool
     peak_slip_deg: float
     slip_allowed_deg: float  # the linear car's steady slip at the plan's peak + SLIP_MAX_DEG
+    u_peak: float = math.nan  # the manoeuvre's own peak over mu g (below u: not capped by it)
 
     @property
     def ok(self) -> bool:
@@ -79,7 +80,8 @@ class Trial:
         return {"u": self.u, "promised_m": self.promised_m,
                 "executed_m": self.executed_m if math.isfinite(self.executed_m) else None,
                 "steer_limited": self.steer_limited, "peak_slip_deg": self.peak_slip_deg,
-                "slip_allowed_deg": self.slip_allowed_deg, "validated": self.ok}
+                "slip_allowed_deg": self.slip_allowed_deg, "u_peak": self.u_peak,
+                "validated": self.ok}
 
 
 @dataclass(frozen=True)
@@ -89,6 +91,7 @@ class Ceiling:
     u: float
     plant: str
     trials: tuple[Trial, ...]
+    holds: bool = True  # False: the promise fails at every ceiling (not a grip limit)
 
     @property
     def deciding(self) -> Trial:
@@ -97,10 +100,19 @@ class Ceiling:
         return max(ok, key=lambda t: t.u) if ok else min(self.trials, key=lambda t: t.u)
 
     def to_dict(self) -> dict:
-        return {"accel_ceiling": self.u, "plant": self.plant,
+        return {"accel_ceiling": self.u, "plant": self.plant, "holds": self.holds,
                 "trials": [t.to_dict() for t in self.trials]}
 
     def describe(self, mu: float) -> str:
+        if not self.holds:
+            t = self.trials[0]
+            return (f"{self.u:.2f} x mu g = {self.u * mu:.2f} g, NOT validated on the "
+                    f"{self.plant} plant: the quickest lane shift strayed {t.executed_m:.2f} m "
+                    f"from its plan, {t.promised_m:.2f} m promised, at every ceiling down to "
+                    f"{U_MIN:g} mu g (the margin model, not the grip, misses here)")
+        if not self.trials:
+            return (f"{self.u:.2f} x mu g = {self.u * mu:.2f} g (the paper's budget: no lane "
+                    f"shift fits these limits, nothing to validate)")
         t = self.deciding
         flown = "did not fly" if not math.isfinite(t.executed_m) else (
             f"strayed {t.executed_m:.2f} m")
@@ -148,19 +160,21 @@ def quickest(design, u: float):
     rate = curvature_rate_limit(design)
     T_c = design.T_min
     man = solve_maneuver(v, T_c, SHIFT_M, rho_max)
-    while man.rho_rate_peak > rate and T_c < 60.0:
+    while man is not None and man.rho_rate_peak > rate and T_c < 60.0:
         T_c *= 1.02
         man = solve_maneuver(v, T_c, SHIFT_M, rho_max)
-    return man
+    return man  # None: no lane shift within these limits (nothing to validate)
 
 
 def trial(design, u: float, predictor: TrackingPredictor | None = None,
-          plant: str = "single-track") -> Trial:
+          plant: str = "single-track") -> Trial | None:
     """Fly the planner's quickest lane shift at a ceiling of ``u`` mu g with the design's CPC
     on ``plant`` (the design's own car: the built-in plant) and compare with the margin
     promised for it."""
     v, veh = design.v, design.vehicle
     man = quickest(design, u)
+    if man is None:
+        return None
     pred = predictor or TrackingPredictor(design, v, robust=True)
     promised = pred.margin(man.path)
     ref = _reference(man, veh)
@@ -169,6 +183,7 @@ def trial(design, u: float, predictor: TrackingPredictor | None = None,
     ts = np.arange(0.0, man.path.t_finish, 0.01)
     rho_peak = float(np.max(np.abs(man.path.rho(ts)))) if ts.size else 0.0
     allowed = SLIP_MAX_DEG + math.degrees(abs(pred.yaw_dc()) * rho_peak)
+    u_peak = rho_peak * v * v / (design.mu * G)
     pl = make_plant(plant, veh, design.actuator, mu=design.mu)
     from swerve.sim import simulate  # the loop lives beside this module
 
@@ -180,18 +195,19 @@ def trial(design, u: float, predictor: TrackingPredictor | None = None,
         return Trial(u=u, promised_m=float(promised), executed_m=math.inf,
                      steer_limited=bool(np.any(a["steer_limited"] > 0.5)),
                      peak_slip_deg=float(np.degrees(np.max(np.abs(a["beta"])))),
-                     slip_allowed_deg=allowed)
+                     slip_allowed_deg=allowed, u_peak=u_peak)
     executed = float(np.max(bumper_excursion(a["e_cg"], a["dpsi"], veh)))
     return Trial(u=u, promised_m=float(promised), executed_m=executed,
                  steer_limited=bool(np.any(a["steer_limited"] > 0.5)),
                  peak_slip_deg=float(np.degrees(np.max(np.abs(a["beta"])))),
-                 slip_allowed_deg=allowed)
+                 slip_allowed_deg=allowed, u_peak=u_peak)
 
 
 def validated_ceiling(design, plant: str = "single-track", T_min: float | None = None) -> Ceiling:
     """The largest u <= U_MAX (to U_TOL) at which the design's quickest manoeuvre (period
     ``T_min``, None: the design's) is tracked on ``plant`` as the planner promises (see the
-    module docstring); U_MIN if none is."""
+    module docstring). If not even U_MIN is, the promise fails for another reason than the grip
+    (a lower ceiling would not help): U_MAX with ``holds`` False."""
     T = design.T_min if T_min is None else T_min
     key = (design.vehicle, design.actuator, round(design.v, 3), design.mu, T, design.kp,
            design.ki, design.K_e_ref, plant)
@@ -201,16 +217,32 @@ def validated_ceiling(design, plant: str = "single-track", T_min: float | None =
     pred = TrackingPredictor(design, design.v, robust=True)
     first = trial(d, U_MAX, pred, plant)
     trials = [first]
-    if first.ok:
+    if first is None:  # the planner cannot make a lane shift here: nothing it could fly
+        out = Ceiling(U_MAX, plant, ())
+    elif first.ok:
         out = Ceiling(U_MAX, plant, tuple(trials))
     else:
-        lo, hi = U_MIN, U_MAX
+        # a failed trial whose manoeuvre stays below its cap fails the same at every ceiling
+        # above its own peak: search below that
+        lo, hi = U_MIN, min(U_MAX, first.u_peak)
+        ok_found = False
         while hi - lo > U_TOL:
             mid = 0.5 * (lo + hi)
             t = trial(d, mid, pred, plant)
+            if t is None:
+                break
             trials.append(t)
-            lo, hi = (mid, hi) if t.ok else (lo, mid)
-        out = Ceiling(round(lo, 3), plant, tuple(trials))
+            if t.ok:
+                lo, ok_found = mid, True
+            else:
+                hi = min(mid, t.u_peak)
+        if not ok_found:  # nothing validated: is the floor itself tracked as promised?
+            t = trial(d, U_MIN, pred, plant)
+            if t is not None:
+                trials.append(t)
+            ok_found = t is not None and t.ok
+        out = (Ceiling(round(lo, 3), plant, tuple(trials)) if ok_found
+               else Ceiling(U_MAX, plant, tuple(trials), holds=False))
     _CACHE[key] = out
     return out
 

@@ -19,8 +19,9 @@ bound) in closed loop and keeps the largest u at which
 It tries ``U_MAX`` first (a design that tracks there keeps the paper's budget) and bisects below
 it to ``U_TOL``. ``swerve run`` plans with ``accel_margin`` = the ceiling on its own plant,
 ``swerve design`` states it. On the built-in plant the compact sedan's designs validate 0.94 at
-30-130 km/h and mu 0.3-0.9 (with the steering-rate bound); the CommonRoad MB car at mu 0.5 and
-90 km/h slides at 0.85 (27 deg of side slip) and spins at 0.94, so there the ceiling is lower.
+the points tried (15-130 km/h on mu 0.9, 50-70 km/h on mu 0.3, 90 km/h on mu 0.5; with the
+steering-rate bound); the CommonRoad MB car at mu 0.5 and 90 km/h slides at 0.85 (27 deg of
+side slip) and spins at 0.94, so there the ceiling is lower.
 """
 
 from __future__ import annotations

@@ -148,3 +148,14 @@ def test_bench_campaign_counts_its_points_and_times_designs_apart():
     assert res["designs"] == 2  # (50 km/h, 10 m) at mu 0.5 and 0.7
     assert res["runs_per_s"] > 0.0 and res["runs_per_s_per_worker"] == res["runs_per_s"]
     assert res["design_s_total"] > 0.0
+
+
+def test_a_point_that_cannot_be_run_is_a_refused_row(tmp_path):
+    """A tyre scale on a plant that brings its own tyres: that point is refused with the
+    reason, the others run."""
+    from swerve.scenarios.campaign import run_point
+
+    row = run_point("paper-scenario-1", {"stiffness_scale": 0.8, "plant": "commonroad-std"},
+                    None, None, False)
+    assert row["outcome"] == "refused" and "stiffness_scale" in row["message"]
+    assert row["point_key"] == point_key({"stiffness_scale": 0.8, "plant": "commonroad-std"})

@@ -49,7 +49,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from swerve.errors import ScenarioError
+from swerve.errors import ScenarioError, SwerveError
 from swerve.scenarios.sweep import OUTCOMES, ROW_KEYS, check_source, parse_values
 
 AXES = ("speed_kmh", "gap_m", "mu", "design_mu", "obstacle_lateral_speed_mps",
@@ -293,7 +293,7 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
         row = _row(v, gap, mu, run.summary)
         o = run.summary.get("oracles") or {}
         row["oracles_agree"] = o.get("agree") if oracles else None
-    except ScenarioError as e:  # a point that cannot be represented: a refusal is a result
+    except SwerveError as e:  # a point that cannot be represented: a refusal is a result
         row = _row(v, gap, mu, None, str(e))
         row["oracles_agree"] = None
     for k, x in point.items():

@@ -36,6 +36,7 @@ written at the end. The rows carry the axes' values and ``swerve sweep``'s row c
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import itertools
@@ -378,12 +379,41 @@ def read_rows(out: Path) -> list[dict]:
 
 
 # ---------------------------------------------------------------------------------- running
+@contextlib.contextmanager
+def _client(workers: int, scheduler: str | None):
+    """A Dask client: on an in-process LocalCluster of ``workers`` processes, or on the
+    cluster at ``scheduler``; closed (with the local cluster) on exit."""
+    from dask.distributed import Client, LocalCluster
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _by_design(source: str, points) -> dict[tuple, list[dict]]:
+    """The points grouped by their design point (one design each)."""
+    groups: dict[tuple, list[dict]] = {}
+    for p in points:
+        groups.setdefault(_design_key(source, p), []).append(p)
+    return groups
+
+
 def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str | None = None,
                  oracles: bool = False,
                  progress: Callable[[int, int], None] | None = None) -> dict:
     """Run (or resume) a campaign into ``out``; the ``--json`` object."""
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import as_completed
     except ImportError as e:
         raise ScenarioError(f"swerve campaign needs Dask distributed and pyarrow (pip install "
                             f"'swerve[campaign]'): {e}") from None
@@ -398,19 +428,9 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
     if progress is not None:
         progress(n_done, total)
     if todo:
-        groups: dict[tuple, list[dict]] = {}
-        for p in todo:
-            groups.setdefault(_design_key(camp.scenario, p), []).append(p)
-        cluster = None
-        if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
-            client = Client(cluster)
-        else:
-            client = Client(scheduler)
-        try:
+        with _client(workers, scheduler) as client:
             futures = []
-            for key, pts in groups.items():
+            for key, pts in _by_design(camp.scenario, todo).items():
                 design = client.submit(design_for, camp.scenario, key, pure=True)
                 for i in range(0, len(pts), camp.chunk_size):
                     futures.append(client.submit(run_chunk, camp.scenario,
@@ -423,10 +443,6 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
                 if progress is not None:
                     progress(n_done, total)
                 fut.release()
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     rows = read_rows(out)
     keys = {point_key(p) for p in camp.points()}
     rows = [r for r in rows if r["point_key"] in keys]
@@ -474,23 +490,14 @@ def bench_campaign(workers: int = 1, *, limit: int | None = None,
     """Closed-loop points per second of wall time on a Dask cluster of ``workers`` processes:
     the designs are computed first and timed apart (``design_s_total``: the wall time of that
     phase), the cluster's start-up is excluded; ``limit`` runs only the first points (tests)."""
-    from dask.distributed import Client, LocalCluster, wait
+    from dask.distributed import wait
 
     camp = Campaign(scenario="paper-scenario-1", plant="single-track", axes=BENCH_AXES,
                     chunk_size=DEFAULT_CHUNK, name="bench")
     pts = list(camp.points())[:limit]
-    cluster = None
-    if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
-    try:
+    with _client(workers, scheduler) as client:
         client.wait_for_workers(workers)
-        groups: dict[tuple, list[dict]] = {}
-        for p in pts:
-            groups.setdefault(_design_key(camp.scenario, p), []).append(p)
+        groups = _by_design(camp.scenario, pts)
         # warm every worker (imports, numba caches) on one throw-away point
         warm = client.submit(design_for, camp.scenario, next(iter(groups)), pure=False)
         wait([client.submit(run_point, camp.scenario, pts[0], warm, "single-track", False,
@@ -505,10 +512,6 @@ def bench_campaign(workers: int = 1, *, limit: int | None = None,
                 for k, ps in groups.items() for i in range(0, len(ps), camp.chunk_size)]
         n = sum(len(f.result()) for f in futs)
         wall = time.perf_counter() - t1
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     rate = n / wall
     return {"points": n, "workers": workers, "runs_per_s": rate,
             "runs_per_s_per_worker": rate / workers, "design_s_total": t_design,

@@ -192,12 +192,9 @@ def trial(design, u: float, predictor: TrackingPredictor | None = None,
     res = simulate(pl, tracker("cpc", design), ref, duration=t_lead + man.path.t_finish
                    + SETTLE_S, v0=v, lateral_offset=0.0, stop_at_standstill=False)
     a = res.arrays
-    if not res.success:  # the model left its range (a wheel lifted): not flown
-        return Trial(u=u, promised_m=float(promised), executed_m=math.inf,
-                     steer_limited=bool(np.any(a["steer_limited"] > 0.5)),
-                     peak_slip_deg=float(np.degrees(np.max(np.abs(a["beta"])))),
-                     slip_allowed_deg=allowed, u_peak=u_peak)
-    executed = float(np.max(bumper_excursion(a["e_cg"], a["dpsi"], veh)))
+    # the model left its range (a wheel lifted): not flown
+    executed = (float(np.max(bumper_excursion(a["e_cg"], a["dpsi"], veh))) if res.success
+                else math.inf)
     return Trial(u=u, promised_m=float(promised), executed_m=executed,
                  steer_limited=bool(np.any(a["steer_limited"] > 0.5)),
                  peak_slip_deg=float(np.degrees(np.max(np.abs(a["beta"])))),

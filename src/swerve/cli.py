@@ -62,11 +62,17 @@ def design(
     plots: Annotated[Path | None, typer.Option(help="Write the design figures here.")] = None,
     plant: Annotated[str, typer.Option(help="Plant the planner's ceiling is validated on "
                                             "(the car as simulated).")] = "single-track",
+    controller: Annotated[str | None, typer.Option(
+        help="The tracker the planner's T_min and ceiling are for: lqr-preview (swerve run's "
+             "default), cpc or cpc-ff.")] = None,
 ) -> None:
-    """Design the curvature preview controller: loops, margins, T_r, f_bw and T_min, and the
-    planner's lateral-acceleration ceiling where it is validated to track."""
+    """Design the curvature preview controller: loops, margins, T_r, f_bw and T_min; the
+    tracker swerve run follows the plan with (its bandwidth and T_min), and the planner's
+    lateral-acceleration ceiling where that tracker is validated to track."""
     from swerve.control.design import design_cpc, design_summary_json
-    from swerve.sim.ceiling import validated_ceiling
+    from swerve.control.design.steering import curvature_rate_limit, steer_rate_per_curvature_rate
+    from swerve.control.trackers import DEFAULT_TRACKER, MODELLED, check_tracker, tracker_design
+    from swerve.sim.ceiling import U_MAX, validated_ceiling
     from swerve.vehicle import PLANTS, ActuatorParams, get_preset
 
     try:
@@ -79,13 +85,24 @@ def design(
                              delay_s=actuator_delay)
         if plant not in PLANTS:
             raise SwerveError(f"--plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+        name = check_tracker(controller or DEFAULT_TRACKER)
         d = design_cpc(veh, act, v=speed_kmh / 3.6, mu=mu)
-        ceiling = validated_ceiling(d, plant)
+        td = tracker_design(name, d)
+        ceiling = validated_ceiling(td, plant) if name in MODELLED else None
     except SwerveError as e:
         _fail(e)
     summary = design_summary_json(d)
-    summary["planner_ceiling"] = {**ceiling.to_dict(), "g": ceiling.u * mu,
-                                  "text": ceiling.describe(mu)}
+    summary["tracker"] = {
+        **(td.to_dict() if td is not d else {
+            "name": name, "valid_bandwidth_hz": d.f_bw, "T_min_s": d.T_min, "T_r_s": d.T_r}),
+        "steer_rate_per_curvature_rate_radm": steer_rate_per_curvature_rate(td),
+        "rho_rate_max_1pms": curvature_rate_limit(td)}
+    summary["planner_ceiling"] = (
+        {**ceiling.to_dict(), "g": ceiling.u * mu, "text": ceiling.describe(mu)}
+        if ceiling is not None else
+        {"accel_ceiling": U_MAX, "plant": plant, "holds": None, "trials": [], "g": U_MAX * mu,
+         "text": f"{U_MAX:g} x mu g (the paper's budget: {name} has no closed-loop model to "
+                 f"validate a ceiling with)"})
     if plots is not None:
         from swerve.report.design_plots import plot_design
 
@@ -121,6 +138,11 @@ def _print_design(s: dict) -> None:
                   f"1/(m s) of curvature rate; planner bound rho_rate_max "
                   f"{st['rho_rate_max_1pms']:.3g} 1/(m s) ({st['rate_use']:g} x "
                   f"{st['max_steer_rate_radps']:g} rad/s)")
+    tr = s.get("tracker")
+    if tr:
+        t.add_row(f"tracker {tr['name']} (swerve run's)",
+                  f"valid bandwidth {tr['valid_bandwidth_hz']:.3f} Hz, T_min {tr['T_min_s']:.3f} "
+                  f"s; rho_rate_max {tr['rho_rate_max_1pms']:.3g} 1/(m s)")
     c = s.get("planner_ceiling")
     if c:
         t.add_row("planner ceiling", c["text"])
@@ -158,11 +180,12 @@ def run(
              "last-point (act when the last point to brake or steer is about to pass; "
              "CommonRoad default).")] = None,
     controller: Annotated[str | None, typer.Option(
-        help="Tracker: cpc (the paper's CPC, the default) or cpc-ff (the CPC around a "
-             "model-inversion feedforward); default: the scenario's [controller] name.")] = None,
+        help="Tracker: lqr-preview (the speed-scheduled LQ preview law, the default), cpc "
+             "(the paper's CPC) or cpc-ff (the CPC around a model-inversion feedforward); "
+             "default: the scenario's [controller] name.")] = None,
     error_aware: Annotated[bool | None, typer.Option(
         "--error-aware/--no-error-aware",
-        help="Widen y_safe and the road-edge margin by the CPC's predicted tracking error "
+        help="Widen y_safe and the road-edge margin by the tracker's predicted tracking error "
              "(default: the scenario's [planner] error_aware, true unless it says "
              "otherwise).")] = None,
 ) -> None:

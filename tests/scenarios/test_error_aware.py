@@ -7,20 +7,21 @@ from swerve.scenarios.run import case_from_scenario, run_case
 from swerve.scenarios.schema import Scenario
 
 
-def _case(kmh: float, gap: float, mu: float, error_aware: bool):
+def _case(kmh: float, gap: float, mu: float, error_aware: bool, controller: str | None = None):
     return case_from_scenario(Scenario.from_dict({
         "scenario": {"name": "p", "duration_s": 6.0}, "road": {"friction": mu,
                                                                "left_limit_m": 5.25},
         "ego": {"speed_kmh": kmh}, "planner": {"error_aware": error_aware},
-        "obstacle": [{"x_m": gap}]}))
+        "controller": {"name": controller}, "obstacle": [{"x_m": gap}]}))
 
 
-# points of the paper-scenario-1 grid where the plain planner's avoided run cleared by less
-# than y_safe - 0.01 m on the default plant (measured: 0.20 and 0.23 m)
+# points of the paper-scenario-1 grid where the paper's planner and CPC (no margin) cleared by
+# less than y_safe - 0.01 m on the default plant (measured: 0.20 and 0.23 m)
+@pytest.mark.parametrize("controller", ["cpc", "lqr-preview"])
 @pytest.mark.parametrize("kmh, gap, mu", [(70, 25, 0.5), (90, 40, 0.5)])
-def test_error_aware_clearance_holds_or_it_brakes(kmh, gap, mu):
-    plain = run_case(_case(kmh, gap, mu, False), oracles=False).summary
-    s = run_case(_case(kmh, gap, mu, True), oracles=False).summary
+def test_error_aware_clearance_holds_or_it_brakes(kmh, gap, mu, controller):
+    plain = run_case(_case(kmh, gap, mu, False, "cpc"), oracles=False).summary
+    s = run_case(_case(kmh, gap, mu, True, controller), oracles=False).summary
     assert plain["outcome"] == "avoided" and plain["tracking_margin_m"] == 0.0
     assert plain["min_clearance_m"] < plain["y_safe_m"] - 0.01  # what the margin is for
     if s["verdict"] == "avoid":

@@ -223,6 +223,7 @@ def test_each_point_gets_its_own_design_t_min(small):
     """paper-scenario-1 sets min_period_s = 1.25 s (the paper's T_min at 90 km/h, mu 0.9): a
     sweep point at another speed plans with its own design's T_min unless --keep-min-period."""
     from swerve.control.design import design_cpc
+    from swerve.control.trackers import tracker_design
     from swerve.vehicle import ActuatorParams
 
     sc = load("paper-scenario-1")
@@ -230,7 +231,7 @@ def test_each_point_gets_its_own_design_t_min(small):
     assert small["T_min_source"] == "design"
     act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
     for v in GRID.speeds_kmh:
-        d = design_cpc(sc.vehicle.params(), act, v=v / 3.6, mu=0.9)
+        d = tracker_design(None, design_cpc(sc.vehicle.params(), act, v=v / 3.6, mu=0.9))
         rows = [r for r in small["rows"] if r["speed_kmh"] == v and r["T_min_s"] is not None]
         assert rows and all(r["T_min_s"] == pytest.approx(d.T_min) for r in rows)
     kept = sweep("paper-scenario-1", SweepGrid((60.0,), (40.0,), (0.9,)), workers=1,

@@ -50,6 +50,7 @@ def test_a_run_plans_within_its_car_s_ceiling():
     swerve it flies does not slide."""
     sc = Scenario.from_dict({"scenario": {"name": "mb-low-mu", "duration_s": 6.0},
                              "road": {"friction": 0.5}, "obstacle": [{"x_m": 60.0}],
+                             "controller": {"name": "cpc"},
                              "plant": {"model": "commonroad-mb"}})
     s = run_case(case_from_scenario(sc), oracles=False).summary
     assert s["accel_ceiling"] < U_MAX
@@ -82,7 +83,8 @@ def test_where_the_margin_itself_misses_the_ceiling_says_so():
     assert c.u == U_MAX and not c.holds
     assert all(not t.ok for t in c.trials) and "NOT validated" in c.describe(0.9)
     sc = Scenario.from_dict({"scenario": {"name": "slow", "duration_s": 3.0},
-                             "ego": {"speed_kmh": 8.0}, "obstacle": [{"x_m": 30.0}]})
+                             "ego": {"speed_kmh": 8.0}, "controller": {"name": "cpc"},
+                             "obstacle": [{"x_m": 30.0}]})
     s = run_case(case_from_scenario(sc), oracles=False).summary
     assert s["accel_ceiling_validated"]["holds"] is False
     assert any("not validated" in w for w in s["warnings"])

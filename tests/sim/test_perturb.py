@@ -28,6 +28,7 @@ def test_no_perturbation_is_the_plain_run(case):
 
 
 def test_a_gyro_bias_and_position_noise_reach_the_controller(case):
+    case = case.with_controller("cpc")  # the CPC's yaw loop turns a bias into a transient
     plain = _run(case).summary["max_tracking_error_m"]
     biased = _run(case, perturb=Perturbation(gyro_bias=0.01)).summary["max_tracking_error_m"]
     noisy = _run(case, perturb=Perturbation(position_noise=0.05, seed=3))

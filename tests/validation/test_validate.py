@@ -12,7 +12,7 @@ KEYS = {"controller", "maneuver", "speed_kmh", "max_error_m", "rms_error_m", "pe
 
 
 def test_validation_json_matches_the_schema(tmp_path):
-    res = CliRunner().invoke(app, ["validate", "--controllers", "cpc,lookahead", "--maneuvers",
+    res = CliRunner().invoke(app, ["validate", "--controllers", "cpc,lqr-preview", "--maneuvers",
                                    "dlc,iso3888-1", "--speeds", "60", "--out", str(tmp_path),
                                    "--json"])
     assert res.exit_code == 0, res.output
@@ -23,10 +23,10 @@ def test_validation_json_matches_the_schema(tmp_path):
     for r in rows:
         assert KEYS <= set(r)
         assert r["speed_kmh"] == 60 and isinstance(r["speed_kmh"], int)
-        assert r["controller"] in ("cpc", "lookahead")
+        assert r["controller"] in ("cpc", "lqr-preview")
         assert (r["passed"] is None) == (r["maneuver"] == "dlc")
         assert 0.0 < r["max_error_m"] < 1.0
-        assert r["default"] is (r["controller"] == "cpc")  # swerve run's tracker
+        assert r["default"] is (r["controller"] == "lqr-preview")  # swerve run's tracker
     for f in ("validation.md", "validation.html", "max_error_dlc.png", "iso3888_speed.png"):
         assert (tmp_path / f).exists(), f
 

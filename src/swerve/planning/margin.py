@@ -15,6 +15,7 @@ controller: the model is passed in.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 
 from swerve.planning.types import EDGE_MARGIN_MAX, Y_SAFE_MAX, PlannerConfig
@@ -28,23 +29,27 @@ MAX_ITER = 6
 """Most plannings one error-aware decision makes."""
 
 
-def with_margin(config: PlannerConfig, margin: float,
-                edge: float | None = None) -> PlannerConfig:
+def with_margin(config: PlannerConfig, margin: float, edge: float | None = None,
+                room: float = math.inf) -> PlannerConfig:
     """``config`` with y_safe widened by ``margin`` [m] and the road-edge margin by ``edge``
     (None: by ``margin`` too; the config itself for 0): the executed footprint keeps y_safe
-    from every obstacle and stays on the road."""
+    from every obstacle and stays on the road. ``room`` [m]: the widest edge margin the road
+    has (half its width less the car's); a margin that needs more leaves the car no lateral
+    room at all, so no manoeuvre fits (the planner brakes) rather than an invalid config."""
     edge = margin if edge is None else edge
     if margin <= 0.0 and edge <= 0.0:
         return config
     return dataclasses.replace(config, y_safe=config.y_safe + margin,
-                               edge_margin=min(config.edge_margin + edge, EDGE_MARGIN_MAX))
+                               edge_margin=min(config.edge_margin + edge, EDGE_MARGIN_MAX,
+                                               max(room, config.edge_margin)))
 
 
 def plan_with_margin(plan_fn: Callable[[PlannerConfig], object], config: PlannerConfig,
-                     predict: TrackingModel | None, v: float):
+                     predict: TrackingModel | None, v: float, room: float = math.inf):
     """``(verdict, margin)``: ``plan_fn(config')`` with config' = ``config`` plus the tracking
     margin its own Avoid needs (none without ``predict``, or for a Brake or NoThreat); see
-    :func:`_least_bad` for when the margin does not fit and braking cannot avoid the collision."""
+    :func:`_least_bad` for when the margin does not fit and braking cannot avoid the collision;
+    ``room``: see :func:`with_margin`."""
     verdict = plan_fn(config)
     if predict is None or not isinstance(verdict, Avoid):
         return verdict, 0.0
@@ -55,13 +60,35 @@ def plan_with_margin(plan_fn: Callable[[PlannerConfig], object], config: Planner
             return verdict, margin
         # grows every round, so the loop ends; y_safe stays inside its valid range
         margin = min(max(e, margin + MARGIN_TOL), Y_SAFE_MAX - config.y_safe)
-        verdict = plan_fn(with_margin(config, margin))
-        if not isinstance(verdict, Avoid):  # no trackable manoeuvre clears
-            return _least_bad(plan_fn, config, predict, v, verdict, margin)
+        verdict = plan_fn(with_margin(config, margin, room=room))
+        if not isinstance(verdict, Avoid):  # no trackable manoeuvre clears at this margin
+            found = _scan(plan_fn, config, predict, v, room)
+            if found is not None:
+                return found
+            return _least_bad(plan_fn, config, predict, v, verdict, margin, room)
     return verdict, margin  # unsettled after MAX_ITER: the plan with the largest margin
 
 
-def _least_bad(plan_fn, config: PlannerConfig, predict, v: float, brake, needed: float):
+SCAN_M = (0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5)
+"""Margins [m] tried, smallest first, when the iteration finds no plan: the iteration can jump
+past a margin that holds (a wider margin makes the planner drop a gentle manoeuvre for the
+quickest one, whose error is larger still, while a wider one yet brings a gentle one back)."""
+
+
+def _scan(plan_fn, config: PlannerConfig, predict, v: float, room: float):
+    """``(verdict, margin)`` for the smallest margin of SCAN_M whose own plan needs no more
+    (within MARGIN_TOL), or None."""
+    for m in SCAN_M:
+        if config.y_safe + m > Y_SAFE_MAX:
+            break
+        cand = plan_fn(with_margin(config, m, room=room))
+        if isinstance(cand, Avoid) and float(predict(cand.path, v)) <= m + MARGIN_TOL:
+            return cand, m
+    return None
+
+
+def _least_bad(plan_fn, config: PlannerConfig, predict, v: float, brake, needed: float,
+               room: float = math.inf):
     """The margin ``needed`` does not fit. If braking avoids the collision, brake; if it does
     not (``impact_speed_mps`` > 0), swerve with the largest obstacle margin below ``needed``
     that still fits (bisection to MARGIN_TOL), the road-edge margin kept at ``needed`` (the
@@ -76,7 +103,7 @@ def _least_bad(plan_fn, config: PlannerConfig, predict, v: float, brake, needed:
         lo, hi, best = 0.0, needed, None
         while hi - lo > MARGIN_TOL:
             mid = 0.5 * (lo + hi)
-            cand = plan_fn(with_margin(config, mid, edge))
+            cand = plan_fn(with_margin(config, mid, edge, room))
             if isinstance(cand, Avoid):
                 lo, best = mid, cand
             else:
@@ -86,4 +113,4 @@ def _least_bad(plan_fn, config: PlannerConfig, predict, v: float, brake, needed:
     return brake, needed
 
 
-__all__ = ["MARGIN_TOL", "MAX_ITER", "TrackingModel", "plan_with_margin", "with_margin"]
+__all__ = ["MARGIN_TOL", "MAX_ITER", "SCAN_M", "TrackingModel", "plan_with_margin", "with_margin"]

@@ -111,7 +111,7 @@ class Replanner:
             # nothing changed, but a threat may have come within the lateral horizon
             verdict, margin = plan_with_margin(
                 lambda cfg: plan(ego, self.road, obstacles, cfg), self.config, self.predict,
-                ego.v)
+                ego.v, self._room(ego))
             if isinstance(verdict, NoThreat):
                 self.t_plan = t
                 return self.active
@@ -128,7 +128,7 @@ class Replanner:
         else:
             verdict, self.margin = plan_with_margin(
                 lambda cfg: plan(ego, self.road, obstacles, cfg), self.config, self.predict,
-                ego.v)
+                ego.v, self._room(ego))
             ego_ref = ego
         self._remember(t, ego_ref, obstacles, verdict)
         return verdict
@@ -159,10 +159,15 @@ class Replanner:
         verdict, margin = plan_with_margin(
             lambda c: plan_from(ego_ref, self.road, moved, c, prefix=prefix, force_threat=True,
                                 prefer_side=self.active.side, validate=False),
-            cfg, self.predict, old.v)
+            cfg, self.predict, old.v, self._room(ego))
         if verdict is not self.active:
             self.margin = margin
         return verdict, ego_ref
+
+    def _room(self, ego: EgoState) -> float:
+        """The widest road-edge margin [m] the road has for the ego car (see
+        :func:`swerve.planning.margin.with_margin`)."""
+        return 0.5 * (self.road.left - self.road.right - ego.width) - 1e-6
 
     def curvature_at(self, s: float) -> float:
         """Reference curvature [1/m] at front-bumper station s (road curvature if none planned)."""

@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from swerve.control.trackers import DEFAULT_TRACKER  # noqa: E402
 from swerve.vehicle.params import G  # noqa: E402
 
 
@@ -29,7 +30,7 @@ def plot_max_error(rows, maneuver: str, out_png: Path, title: str) -> Path:
         ax.plot([r["speed_kmh"] for r in rr],
                 [100 * r["max_error_m"] if r["max_error_m"] is not None else np.nan for r in rr],
                 "o-",
-                color=col[c], label=c, lw=2.2 if c == "cpc" else 1.2)
+                color=col[c], label=c, lw=2.2 if c in ("cpc", DEFAULT_TRACKER) else 1.2)
     ax.set_xlabel("speed [km/h]")
     ax.set_ylabel("max |e_cg| [cm]")
     ax.set_title(title)
@@ -48,7 +49,7 @@ def plot_histories(results: dict, out_png: Path, title: str) -> Path:
     for c, res in results.items():
         a = res.arrays
         s = a["s"]
-        lw = 2.0 if c == "cpc" else 1.0
+        lw = 2.0 if c in ("cpc", DEFAULT_TRACKER) else 1.0
         ax[0].plot(s, np.degrees(a["delta"]), color=col[c], lw=lw, label=c)
         ax[1].plot(s, a["a_y"] / G, color=col[c], lw=lw, label=c)
         ax[2].plot(s, 100 * a["e_cg"], color=col[c], lw=lw, label=c)

@@ -31,7 +31,7 @@ import numpy as np
 
 from swerve.control.design import design_cpc
 from swerve.control.design.steering import curvature_lock_limit, curvature_rate_limit
-from swerve.control.trackers import DEFAULT_TRACKER, tracker
+from swerve.control.trackers import DEFAULT_TRACKER, MODELLED, tracker, tracker_design
 from swerve.errors import ScenarioError
 from swerve.obstacles import MotionChange, ObstacleTrack, road_box
 from swerve.planning import (
@@ -153,6 +153,7 @@ class RunResult:
     commonroad: CommonRoadCase | None = None  # None for a TOML scenario
     s_front0: float = ROAD_BACK  # road station of the ego front bumper at t = 0 [m]
     planning: PlanningLog | None = None  # what the planning layer did (typed)
+    tracker_design: object = None  # the tracker's design (LQRDesign; the CPC's for cpc)
 
     def to_output(self, x, y, yaw):
         """World (simulation) coordinates to the output frame (see :class:`Case`; the
@@ -265,34 +266,37 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
         raise ValueError(f"design is for v = {design.v:g} m/s, mu = {design.mu:g} and its own "
                          f"vehicle and actuator, not this case's (v = {v0:g} m/s, mu = {mu:g})")
     mu = design.mu  # what the controller and the planner assume (the road's, unperturbed)
-    T_min = sc.planner.min_period_s or design.T_min
+    name = sc.controller.name or DEFAULT_TRACKER
+    # the tracker's own design (its bandwidth, T_min and closed-loop model), beside the CPC's
+    tdesign = tracker_design(name, design)
+    T_min = sc.planner.min_period_s or tdesign.T_min
     plant_name = plant or sc.plant.model
-    # the error-aware planner's ceiling: where the CPC on this car (the run's plant) is
+    # the error-aware planner's ceiling: where the tracker on this car (the run's plant) is
     # validated to track as the planner promises (swerve.sim.ceiling); the paper's planner
-    # (error_aware = false) and another tracker keep the paper's 0.94 mu g
-    ceiling = (validated_ceiling(design, plant_name, T_min)
-               if sc.planner.error_aware and (sc.controller.name or DEFAULT_TRACKER) == "cpc"
-               and hasattr(design, "loops") else None)
-    config = PlannerConfig(mu=mu, T_min=T_min, T_r=design.T_r, y_safe=sc.planner.safety_margin_m,
+    # (error_aware = false) and a tracker without a closed-loop model keep 0.94 mu g
+    ceiling = (validated_ceiling(tdesign, plant_name, T_min)
+               if sc.planner.error_aware and name in MODELLED else None)
+    config = PlannerConfig(mu=mu, T_min=T_min, T_r=tdesign.T_r,
+                           y_safe=sc.planner.safety_margin_m,
                            accel_margin=ceiling.u if ceiling is not None else U_MAX,
-                           policy=sc.planner.policy, rho_rate_max=curvature_rate_limit(design),
-                           rho_lock=curvature_lock_limit(design), latency_s=planner_latency(sc),
+                           policy=sc.planner.policy, rho_rate_max=curvature_rate_limit(tdesign),
+                           rho_lock=curvature_lock_limit(tdesign), latency_s=planner_latency(sc),
                            lateral_horizon_s=sc.planner.lateral_horizon_s)
     duration = case.duration
     lane = _initial_reference(case, vehicle)
-    ctrl = tracker(sc.controller.name, design)
+    ctrl = tracker(name, tdesign)
     if supervisor_factory is None:
         transform = None
         if static_only:
             from swerve.scenarios.static_plan import static_only_avoid
 
             transform = static_only_avoid
-        sup = Supervisor(case, vehicle, design, config, ctrl, transform)
+        sup = Supervisor(case, vehicle, tdesign, config, ctrl, transform)
     elif static_only:
         raise ValueError("static_only is swerve's own Fig. 20 plan: not with a "
                          "supervisor_factory")
     else:
-        sup = supervisor_factory(case, vehicle, design, config, ctrl)
+        sup = supervisor_factory(case, vehicle, tdesign, config, ctrl)
     pert = perturb or Perturbation()
     pl = make_plant(plant_name, pert.car(vehicle, plant_name), pert.actuator or act,
                     mu=sc.road.friction)
@@ -316,7 +320,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
                    hook=hook, hook_path=True, stop_at_standstill=False,
                    until=_RunEnd(case, vehicle, sup), sensor=pert.sensor(),
                    settle=SETTLE_S if sc.ego.steady_cornering else 0.0)
-    run = _judge(case, res, design, vehicle, sup, pl.name)
+    run = _judge(case, res, design, vehicle, sup, pl.name, tdesign)
     run.summary["accel_ceiling"] = config.accel_margin
     run.summary["accel_ceiling_validated"] = None if ceiling is None else ceiling.to_dict()
     if ceiling is not None and not ceiling.holds:
@@ -464,7 +468,7 @@ def run_scenario(sc: Scenario, plant: str | None = None, *, static_only: bool = 
     return run_case(case_from_scenario(sc), plant, static_only=static_only, progress=progress)
 
 
-def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
+def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name, tdesign=None):
     """Executed footprints against obstacles and road limits; the summary dict. The planning
     layer is read through its typed :class:`~swerve.sim.supervisor.PlanningLog`."""
     log = planning_log(sup)
@@ -537,8 +541,8 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
         "last_point_to_brake_m": _num(first.last_point_to_brake_m) if first else None,
         "last_point_to_steer_m": _num(first.last_point_to_steer_m) if first else None,
         "max_tracking_error_m": metrics.max_error_m,
-        "predicted_tracking_error_m": (_predicted_error(design, log.events)
-                                       if controller == "cpc" else None),
+        "predicted_tracking_error_m": (_predicted_error(tdesign or design, log.events)
+                                       if controller in MODELLED else None),
         "rms_tracking_error_m": metrics.rms_error_m,
         "peak_lateral_accel_g": metrics.peak_ay_g,
         "peak_sideslip_deg": metrics.peak_beta_deg,
@@ -582,7 +586,8 @@ def _judge(case: Case, res: SimResult, design, vehicle, sup, plant_name):
                  float(res.y[0]) + vehicle.cog_to_front * math.sin(p0), p0)
     else:
         frame = case.frame
-    return RunResult(scenario=sc, summary=summary, sim=res, design=design, road=road,
+    return RunResult(scenario=sc, summary=summary, sim=res, design=design,
+                     tracker_design=tdesign or design, road=road,
                      ego_centre=(cx, cy, yaw), obstacle_log=obs_log, tracks=tracks,
                      events=list(log.events), latencies_us=lat, frame=frame, limits=limits,
                      commonroad=case.commonroad, s_front0=s_f0, planning=log)

@@ -172,9 +172,9 @@ class PlannerTable(_Strict):
 
 
 class ControllerTable(_Strict):
-    """``[controller]``: the tracker that follows the plan (None: swerve's default, ``cpc``)."""
+    """``[controller]``: the tracker that follows the plan (None: the default, ``lqr-preview``)."""
 
-    name: Literal["cpc", "cpc-ff"] | None = None
+    name: Literal["lqr-preview", "cpc", "cpc-ff"] | None = None
 
 
 class PlantTable(_Strict):

@@ -189,8 +189,9 @@ def trial(design, u: float, predictor: TrackingPredictor | None = None,
     from swerve.sim import simulate  # the loop lives beside this module
 
     t_lead = LEAD_M / v
-    res = simulate(pl, tracker("cpc", design), ref, duration=t_lead + man.path.t_finish
-                   + SETTLE_S, v0=v, lateral_offset=0.0, stop_at_standstill=False)
+    ctrl = tracker(getattr(design, "name", "cpc"), design)  # the design's own tracker
+    res = simulate(pl, ctrl, ref, duration=t_lead + man.path.t_finish + SETTLE_S, v0=v,
+                   lateral_offset=0.0, stop_at_standstill=False)
     a = res.arrays
     # the model left its range (a wheel lifted): not flown
     executed = (float(np.max(bumper_excursion(a["e_cg"], a["dpsi"], veh))) if res.success
@@ -207,8 +208,9 @@ def validated_ceiling(design, plant: str = "single-track", T_min: float | None =
     module docstring). If not even U_MIN is, the promise fails for another reason than the grip
     (a lower ceiling would not help): U_MAX with ``holds`` False."""
     T = design.T_min if T_min is None else T_min
-    key = (design.vehicle, design.actuator, round(design.v, 3), design.mu, T, design.kp,
-           design.ki, design.K_e_ref, plant)
+    cpc = getattr(design, "cpc", design)
+    key = (getattr(design, "name", "cpc"), design.vehicle, design.actuator, round(design.v, 3),
+           design.mu, T, cpc.kp, cpc.ki, cpc.K_e_ref, plant)
     if key in _CACHE:
         return _CACHE[key]
     d = design if T == design.T_min else dataclasses.replace(design, T_min=T)

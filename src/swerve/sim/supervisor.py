@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from swerve.control.design.tracking import tracking_model
+from swerve.control.trackers import MODELLED
 from swerve.planning import (
     Avoid,
     Brake,
@@ -124,10 +125,11 @@ class Supervisor:
         self.latency_s = config.latency_s
         self.latency_steps = round(self.latency_s / self.dt_control)
         self._pending: list[PlanEvent] = []
-        # error-aware planning: the CPC's predicted tracking error widens y_safe (the model is
-        # of the CPC's own loops; another tracker plans on y_safe alone)
+        # error-aware planning: the tracker's predicted tracking error widens y_safe (the model
+        # is of its own closed loop; a tracker without one plans on y_safe alone)
         self.predict = (tracking_model(design) if case.scenario.planner.error_aware
-                        and getattr(controller, "name", "") == "cpc"
+                        and getattr(controller, "name", "") in MODELLED
+                        and getattr(design, "name", "cpc") == controller.name
                         and hasattr(design, "loops") else None)
         self._warm_up()
         self.replanner = Replanner(self.limits, config, predict=self.predict)

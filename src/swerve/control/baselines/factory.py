@@ -67,6 +67,10 @@ def make_controller(name: str, vehicle, actuator=None, v: float = 25.0, mu: floa
     # arguments; False uses the constructors' own defaults; a dict gives the gains explicitly.
     # ``cpc`` is the paper's CPC from :func:`design_cpc` (it takes no gains).
     check_name(name)
+    if name == "lqr-preview" and tuned is None:  # swerve run's default tracker, as it runs
+        from swerve.control.trackers import tracker
+
+        return tracker(name, _design(vehicle, actuator, float(v), float(mu)), dt)
     gains = resolve_gains(name, vehicle, actuator, mu, tuned)
     if name in ("cpc", "cpc-ff", "cpc+"):
         from swerve.control.trackers import tracker

@@ -22,7 +22,10 @@ compact sedan, mu 0.9) it predicts 1.05 rad/s where the nonlinear plant needs 1.
 
 
 def steer_rate_per_curvature_rate(design, pade_order: int = 5, t_end: float = 5.0) -> float:
-    """Peak steering rate [rad/s] per unit step in the previewed curvature rate [1/(m s)]."""
+    """Peak steering rate [rad/s] per unit step in the previewed curvature rate [1/(m s)] (a
+    design with its own closed loop, the LQ preview tracker's, answers for itself)."""
+    if hasattr(design, "steer_rate_per_curvature_rate"):
+        return design.steer_rate_per_curvature_rate()
     # cached per controller and plant: a sweep's runs share a design, and the step response
     # takes ~30 ms
     key = (design.vehicle, design.actuator, design.v, design.mu, design.kp, design.ki,

@@ -117,10 +117,36 @@ class TrackingPredictor:
         slip per curvature (the course follows the path), on ``vehicle``."""
         key = ("yaw_dc", vehicle)
         if key not in self._cache:
-            loops = self.design.loops(v=self.v, vehicle=vehicle)
-            self._cache[key] = float(loops.yaw_error_per_rho(np.array([1e-6]),
-                                                             self.design.T_r)[0].real)
+            loops = self._loops(vehicle)
+            self._cache[key] = (loops.steady()[1] if hasattr(loops, "simulate") else float(
+                loops.yaw_error_per_rho(np.array([1e-6]), self.design.T_r)[0].real))
         return self._cache[key]
+
+    def _loops(self, vehicle=None):
+        """The design's closed loop at this speed on ``vehicle`` (None: the design's), cached."""
+        key = ("loops", vehicle)
+        if key not in self._cache:
+            self._cache[key] = self.design.loops(v=self.v, vehicle=vehicle)
+        return self._cache[key]
+
+    @property
+    def time_domain(self) -> bool:
+        """Whether the loop is simulated in time from rest (a tracker that previews a whole
+        window, the LQ preview law: it acts on the plan before the manoeuvre starts, so the
+        transform's non-causal response would not be what the car does from the planning
+        instant) rather than transformed (the CPC's e^{s T_r}, inside the plan's prefix)."""
+        return hasattr(self._loops(), "simulate")
+
+    def _simulated(self, path, vehicles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, e_cg rows, dpsi rows) of the loop simulated from rest at the planning instant
+        on each of ``vehicles``, to t_finish + PAD_S."""
+        t_end = path.t_finish + PAD_S
+        n = int(math.floor(t_end / DT)) + 1
+        first = self._loops(vehicles[0])
+        ts = np.arange(n + first.n_preview) * DT
+        rho = np.asarray(path.rho(ts), dtype=float)
+        es, ps = zip(*(self._loops(var).simulate(rho, n) for var in vehicles), strict=True)
+        return ts[:n], np.array(es), np.array(ps)
 
     @staticmethod
     def _sampled(path) -> tuple[int, np.ndarray, np.ndarray]:
@@ -142,6 +168,9 @@ class TrackingPredictor:
         """(t, e_cg(t)) of the linear closed loop following ``path`` (a planner Path), from
         the planning instant, the loop at rest on the path's initial curvature; on
         ``vehicle`` (None: the design's)."""
+        if self.time_domain:
+            t, e, _ = self._simulated(path, [vehicle])
+            return t, e[0]
         n, keep, rho = self._sampled(path)
         return (np.arange(n) * DT)[keep], self._errors(n, keep, rho, self._response(n, vehicle))
 
@@ -151,7 +180,11 @@ class TrackingPredictor:
         return float(np.max(np.abs(e)))
 
     def _variants(self) -> list:
-        return stiffness_variants(self.design.vehicle) if self.robust else [None]
+        if not self.robust:
+            return [None]
+        if hasattr(self.design, "variants"):  # a tracker not stable on every corner
+            return [None] + self.design.variants(self.v)[1:]
+        return stiffness_variants(self.design.vehicle)
 
     def responses(self, n: int) -> np.ndarray:
         """The responses of :meth:`footprint_error` stacked, cached: one row per variant of
@@ -176,6 +209,9 @@ class TrackingPredictor:
         aligned with the path and the car's body is turned from its course by its slip); with
         ``robust`` the worst over the car's :func:`stiffness_variants` (``nominal``: the
         design's car only)."""
+        if self.time_domain:
+            _, e, dpsi = self._simulated(path, [None] if nominal else self._variants())
+            return float(np.max(bumper_excursion(e, dpsi, self.design.vehicle)))
         return self._footprint(*self._sampled(path), nominal)
 
     def _footprint(self, n: int, keep: np.ndarray, rho: np.ndarray, nominal: bool) -> float:
@@ -194,7 +230,21 @@ class TrackingPredictor:
         the design's car only, the best estimate rather than the promise)."""
         n, keep, rho = self._sampled(path)
         u = float(np.max(np.abs(rho[keep]))) * self.v * self.v / (self.design.mu * G)
-        return self._footprint(n, keep, rho, nominal) + near_limit_excess(u)
+        fp = (self.footprint_error(path, nominal) if self.time_domain
+              else self._footprint(n, keep, rho, nominal))
+        return fp + near_limit_excess(u)
+
+    def prepare(self) -> TrackingPredictor:
+        """Compute what a plan at this speed needs before the loop starts (the responses of
+        every transform length, numpy's transform plans; or each variant's loop), so that plan
+        latencies measure planning."""
+        if self.time_domain:
+            for var in self._variants():
+                self._loops(var)
+            return self
+        for n in WARM_N:
+            np.fft.irfft(np.fft.rfft(np.zeros(n)) * self.responses(n), n, axis=1)
+        return self
 
 
 def tracking_model(design):
@@ -211,10 +261,7 @@ def tracking_model(design):
     def warm(v: float) -> TrackingPredictor:
         """The predictor at speed v, with every transform length a plan can need (another
         speed's, met while braking, computes the lengths its plans need when they need them)."""
-        pred = at(v)
-        for n in WARM_N:  # the responses, and numpy's transform plans of that length
-            np.fft.irfft(np.fft.rfft(np.zeros(n)) * pred.responses(n), n, axis=1)
-        return pred
+        return at(v).prepare()
 
     def predict(path, v: float) -> float:
         return at(v).margin(path)

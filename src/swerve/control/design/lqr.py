@@ -264,6 +264,20 @@ def design_lqr(cpc, weights: dict | None = None) -> LQRDesign:
     """The LQ preview tracker beside the CPC design ``cpc`` (its vehicle, actuator, speed and
     friction): gains over the speed schedule and f_bw, T_min the same way as the CPC's."""
     w = dict(WEIGHTS if weights is None else weights)
+    key = (id(cpc), tuple(sorted(w.items())))
+    hit = _DESIGNS.get(key)
+    if hit is not None and hit.cpc is cpc:  # the same CPC design object (immutable)
+        return hit
+    if len(_DESIGNS) >= 256:
+        _DESIGNS.pop(next(iter(_DESIGNS)))
+    _DESIGNS[key] = out = _design_lqr(cpc, w)
+    return out
+
+
+_DESIGNS: dict[tuple, LQRDesign] = {}
+
+
+def _design_lqr(cpc, w: dict) -> LQRDesign:
     n_prev = max(1, int(round(PREVIEW_S / DT)))
     speeds = np.unique(np.maximum(V_FLOOR, np.array(SCHEDULE_RATIOS) * cpc.v))
     if cpc.v not in speeds:

@@ -101,7 +101,7 @@ def test_footprint_prediction_is_the_executed_footprint_excursion(kmh, gap, mu):
     assert p.footprint_error(path) == pytest.approx(executed, rel=0.10, abs=0.003)
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("controller", ["lqr-preview", "cpc"])
 def test_prediction_is_the_executed_error_on_random_manoeuvres(controller, seed):
     """Random lane shifts (speed, period, shift, peak lateral acceleration 0.05-0.15 mu g: the

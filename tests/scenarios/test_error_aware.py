@@ -1,6 +1,8 @@
 """``[planner] error_aware``: the clearance the planner promises is the clearance the car gets
 on the default plant, or the verdict is Brake."""
 
+import functools
+
 import pytest
 
 from swerve.scenarios.run import case_from_scenario, run_case
@@ -15,12 +17,17 @@ def _case(kmh: float, gap: float, mu: float, error_aware: bool, controller: str 
         "controller": {"name": controller}, "obstacle": [{"x_m": gap}]}))
 
 
+@functools.cache
+def _plain(kmh: float, gap: float, mu: float) -> dict:
+    return run_case(_case(kmh, gap, mu, False, "cpc"), oracles=False).summary
+
+
 # points of the paper-scenario-1 grid where the paper's planner and CPC (no margin) cleared by
 # less than y_safe - 0.01 m on the default plant (measured: 0.20 and 0.23 m)
 @pytest.mark.parametrize("controller", ["cpc", "lqr-preview"])
 @pytest.mark.parametrize("kmh, gap, mu", [(70, 25, 0.5), (90, 40, 0.5)])
 def test_error_aware_clearance_holds_or_it_brakes(kmh, gap, mu, controller):
-    plain = run_case(_case(kmh, gap, mu, False, "cpc"), oracles=False).summary
+    plain = _plain(kmh, gap, mu)
     s = run_case(_case(kmh, gap, mu, True, controller), oracles=False).summary
     assert plain["outcome"] == "avoided" and plain["tracking_margin_m"] == 0.0
     assert plain["min_clearance_m"] < plain["y_safe_m"] - 0.01  # what the margin is for

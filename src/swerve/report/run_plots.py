@@ -448,15 +448,23 @@ def _time_series(run, title: str, out_dir: Path) -> list[tuple[Path, str]]:
                     if getattr(ev, "verdict", None) is not None), None)
     v_rel = r["v"] / r["v"].max() if r["v"].max() > 0 else r["v"]
     figs = []
+    # the tracker's own reference: the CPC's previewed yaw rate, cpc-ff's model yaw rate; the
+    # LQ preview law has none (it reads the whole window ahead: its r_ref is v rho at the CoG)
+    ref = {"cpc": ("previewed reference r_ref = v rho(s + v T_r)",
+                   "previewed curvature (v T_r ahead)"),
+           "cpc-ff": ("feedforward model's yaw rate r_ref", "model yaw rate / v")}.get(
+        s.get("controller"))
+    yaw = [(r["r"], "C0", "actual r"),
+           (r["kappa"] * r["v"], "k:", "needed rho v (reference at the CoG)")]
+    curv = [(r["kappa"], "C0", "reference curvature at the CoG")]
+    if ref is not None:
+        yaw.insert(0, (r["r_ref"], "C1--", ref[0]))
+        curv.insert(0, (r["kappa_ref"], "C1--", ref[1]))
     series = [
-        ("yaw_rate.png", "Yaw rate: previewed, actual, rho v", "yaw rate [rad/s]",
-         "yaw rate (cf. paper Figs. 17, 19)",
-         [(r["r_ref"], "C1--", "previewed reference r_ref = v rho(s + v T_r)"),
-          (r["r"], "C0", "actual r"),
-          (r["kappa"] * r["v"], "k:", "needed rho v (reference at the CoG)")], None),
+        ("yaw_rate.png", "Yaw rate: " + ("previewed, " if ref else "") + "actual, rho v",
+         "yaw rate [rad/s]", "yaw rate (cf. paper Figs. 17, 19)", yaw, None),
         ("curvature.png", "Curvature reference", "curvature [1/m]", "curvature reference",
-         [(r["kappa_ref"], "C1--", "previewed curvature (v T_r ahead)"),
-          (r["kappa"], "C0", "reference curvature at the CoG")], rho_max),
+         curv, rho_max),
         ("tracking_error.png", "Lateral tracking error e_cg", "e_cg [cm]",
          f"lateral tracking error (max {100 * s['max_tracking_error_m']:.1f} cm, RMS "
          f"{100 * s['rms_tracking_error_m']:.1f} cm)", [(100 * r["e_cg"], "C3", None)], None),

@@ -90,6 +90,7 @@ def plot_iso_speeds(rows, out_png: Path) -> Path:
 def markdown_table(rows) -> str:
     """Max |e_cg| [cm] per controller (rows) and manoeuvre/speed (columns), plus ISO passes."""
     ctrls = list(dict.fromkeys(r["controller"] for r in rows))
+    label = {c: f"{c} (swerve run's default)" if c == DEFAULT_TRACKER else c for c in ctrls}
     lines = []
     for man in ("wide-bend", "dlc"):
         sp = sorted({r["speed_kmh"] for r in rows if r["maneuver"] == man})
@@ -105,7 +106,7 @@ def markdown_table(rows) -> str:
                      and x["speed_kmh"] == s]
                 ok = r and r[0]["max_error_m"] is not None
                 cells.append(f"{100 * r[0]['max_error_m']:.1f}" if ok else "-")
-            lines.append(f"| {c} | " + " | ".join(cells) + " |")
+            lines.append(f"| {label[c]} | " + " | ".join(cells) + " |")
     iso = [r for r in rows if r["maneuver"] == "iso3888-1"]
     if iso:
         lines.append("\n### iso3888-1: highest speed passed [km/h]\n")
@@ -113,5 +114,5 @@ def markdown_table(rows) -> str:
         lines.append("|---|---|")
         for c in ctrls:
             ok = [r["speed_kmh"] for r in iso if r["controller"] == c and r["passed"]]
-            lines.append(f"| {c} | {max(ok) if ok else 'none'} |")
+            lines.append(f"| {label[c]} | {max(ok) if ok else 'none'} |")
     return "\n".join(lines) + "\n"

@@ -27,7 +27,8 @@ browser:
 	    chromium chromium-driver >/dev/null) || echo "chromium could not be installed"; \
 	else echo "chromium missing and not root: the browser test will be skipped"; fi
 
-# the suite runs on every core (pytest-xdist): about 4.0 min on 2 cores, 4.5 on a fresh clone
+# the suite runs on every core (pytest-xdist), its workers sharing the designs they make
+# (tests/conftest.py): 3.3 min on 2 cores (measured at the design-cache commit)
 # (numba compiles its kernels once)
 test: venv lint browser
 	$(VENV)/bin/pytest -q -n auto

@@ -625,18 +625,12 @@ def design_cpc(vehicle, actuator=None, v: float = 25.0, mu: float = 1.0,
         specs = CPCSpecs()
     if not isinstance(specs, CPCSpecs):
         raise DesignError(f"specs must be CPCSpecs, got {specs!r}")
-    key = (vehicle, actuator, v, mu, specs)
-    if key not in _DESIGNS:
-        if len(_DESIGNS) >= DESIGN_CACHE_SIZE:
-            _DESIGNS.pop(next(iter(_DESIGNS)))  # the oldest
-        _DESIGNS[key] = _design(vehicle, actuator, v, mu, specs)
-    return _DESIGNS[key]
+    # a design is immutable and takes ~1-3 s: runs, sweeps and validations at one speed and
+    # friction share it (swerve.control.design.cache, also across processes)
+    from swerve.control.design.cache import cached
 
-
-DESIGN_CACHE_SIZE = 256
-"""Designs :func:`design_cpc` keeps (a design is immutable and takes ~1 s; runs, sweeps and
-validations at one speed and friction share it)."""
-_DESIGNS: dict[tuple, CPCDesign] = {}
+    return cached("cpc", (vehicle, actuator, v, mu, specs),
+                  lambda: _design(vehicle, actuator, v, mu, specs))
 
 
 def _design(vehicle, actuator, v: float, mu: float, specs: CPCSpecs) -> CPCDesign:

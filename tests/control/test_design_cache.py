@@ -1,0 +1,37 @@
+"""Designs are made once: in a process, and across processes through $SWERVE_DESIGN_CACHE."""
+
+import pickle
+
+import swerve.control.design.cache as C
+from swerve.control.design import design_cpc
+from swerve.vehicle import COMPACT_SEDAN, ActuatorParams
+
+
+def test_a_design_is_made_once_and_shared_through_the_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv(C.ENV, str(tmp_path))
+    calls = []
+
+    def make():
+        calls.append(1)
+        return {"gain": 1.5}
+
+    key = ("k", 1.0)
+    assert C.cached("test", key, make) == {"gain": 1.5}
+    (f,) = tmp_path.glob("test-*.pkl")
+    assert pickle.loads(f.read_bytes()) == {"gain": 1.5}
+    monkeypatch.setattr(C, "_MEMORY", {})  # another process: only the folder is shared
+    assert C.cached("test", key, make) == {"gain": 1.5} and len(calls) == 1
+    monkeypatch.setattr(C, "_MEMORY", {})
+    monkeypatch.setattr(C, "_CODE", "another version of the design code")
+    C.cached("test", key, make)
+    assert len(calls) == 2 and len(list(tmp_path.glob("test-*.pkl"))) == 2
+
+
+def test_design_cpc_returns_the_kept_design_bit_identical(tmp_path, monkeypatch):
+    monkeypatch.setenv(C.ENV, str(tmp_path))
+    monkeypatch.setattr(C, "_MEMORY", {})
+    a = design_cpc(COMPACT_SEDAN, ActuatorParams(), 21.0, 0.7)
+    assert design_cpc(COMPACT_SEDAN, ActuatorParams(), 21.0, 0.7) is a
+    monkeypatch.setattr(C, "_MEMORY", {})
+    b = design_cpc(COMPACT_SEDAN, ActuatorParams(), 21.0, 0.7)
+    assert b is not a and b.to_dict() == a.to_dict() and b.T_min == a.T_min

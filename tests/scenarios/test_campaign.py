@@ -159,3 +159,34 @@ def test_a_point_that_cannot_be_run_is_a_refused_row(tmp_path):
                     None, None, False)
     assert row["outcome"] == "refused" and "stiffness_scale" in row["message"]
     assert row["point_key"] == point_key({"stiffness_scale": 0.8, "plant": "commonroad-std"})
+
+
+def test_the_avoidance_boundary_is_where_every_larger_gap_is_avoided(tmp_path):
+    """The boundary at a speed is the smallest gap from which every point (pooled over the
+    other axes) was avoided; the figure draws it against the planner's last point to steer."""
+    from types import SimpleNamespace
+
+    from swerve.report.campaign_plots import boundary, plot_boundary
+
+    def row(v, g, mu, outcome, lps):
+        return {"speed_kmh": v, "gap_m": g, "mu": mu, "outcome": outcome,
+                "last_point_to_steer_m": lps}
+
+    rows = [row(50.0, g, mu, "avoided" if g >= 20 else "collision", 15.0)
+            for g in (10.0, 20.0, 30.0) for mu in (0.5, 0.9)]
+    rows += [row(90.0, g, 0.5, "avoided" if g == 30 else "collision", 28.0)
+             for g in (10.0, 20.0, 30.0)]
+    rows += [row(90.0, g, 0.9, "avoided" if g >= 20 else "collision", 18.0)
+             for g in (10.0, 20.0, 30.0)]
+    gaps = (10.0, 20.0, 30.0)
+    assert boundary(rows, 50.0, gaps) == 20.0
+    assert boundary(rows, 90.0, gaps) == 30.0  # pooled: mu 0.5 needs 30 m
+    assert boundary(rows, 90.0, gaps, lambda r: r["mu"] == 0.9) == 20.0
+    rows.append(row(90.0, 30.0, 0.9, "collision", 18.0))  # a larger gap not avoided
+    assert boundary(rows, 90.0, gaps, lambda r: r["mu"] == 0.9) is None
+    camp = SimpleNamespace(name="t", axes={"speed_kmh": (50.0, 90.0), "gap_m": gaps,
+                                           "mu": (0.5, 0.9)})
+    (fig,) = plot_boundary(rows, camp, tmp_path)
+    assert fig.name == "campaign_boundary.png" and fig.stat().st_size > 0
+    camp.axes["gap_m"] = (30.0,)
+    assert plot_boundary(rows, camp, tmp_path) == []

@@ -135,6 +135,65 @@ def plot_distributions(rows: list[dict], camp, out: Path) -> list[Path]:
     return paths
 
 
+def boundary(rows: list[dict], speed: float, gaps, where=None) -> float | None:
+    """The avoidance boundary at ``speed``: the smallest gap from which every point at that
+    gap and every larger one (pooled over the other axes, filtered by ``where``) was avoided
+    (None: not even the largest gap was)."""
+    out = None
+    for g in sorted(gaps, reverse=True):
+        rs = [r for r in rows if r.get("speed_kmh") == speed and r.get("gap_m") == g
+              and (where is None or where(r))]
+        if not rs or any(r["outcome"] != "avoided" for r in rs):
+            break
+        out = g
+    return out
+
+
+def plot_boundary(rows: list[dict], camp, out: Path) -> list[Path]:
+    """``campaign_boundary.png``: per ego speed, the avoidance boundary (:func:`boundary`)
+    against the last point to steer the planner reported at the first planning (the median
+    over the points at that speed), one colour per value of the first other varied axis; beyond
+    its last point the car must get through, so the boundary should be at or before it.
+    Nothing unless both the speed and the gap vary."""
+    speeds, gaps = camp.axes.get("speed_kmh", ()), camp.axes.get("gap_m", ())
+    if len(speeds) < 2 or len(gaps) < 2 or not rows:
+        return []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    other = next((k for k in MISMATCH if len(camp.axes.get(k, ())) > 1), None)
+    groups = list(camp.axes[other]) if other else [None]
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for i, val in enumerate(groups):
+        def where(r, val=val):
+            return other is None or r.get(other) == val
+
+        colour = f"C{i % 10}"
+        name = f"{NAMES.get(other, other)} {val:g}" if other else "all points"
+        bnd = [boundary(rows, v, gaps, where) for v in speeds]
+        lps = []
+        for v in speeds:
+            ls = sorted(r["last_point_to_steer_m"] for r in rows if r.get("speed_kmh") == v
+                        and where(r) and r.get("last_point_to_steer_m") is not None)
+            lps.append(ls[len(ls) // 2] if ls else math.nan)
+        ax.plot(speeds, [math.nan if b is None else b for b in bnd], "o-", color=colour,
+                label=f"avoided from this gap on ({name})")
+        ax.plot(speeds, lps, "s--", color=colour, mfc="none",
+                label=f"planner's last point to steer ({name})")
+    ax.set_xlabel(_label("speed_kmh"))
+    ax.set_ylabel("obstacle gap at detection [m]")
+    ax.set_title(f"{camp.name}: avoidance boundary against the planner's last point to steer")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    path = out / "campaign_boundary.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
 def write_campaign_html(info: dict, figures: list[Path], path: Path) -> Path:
     """The campaign's report: what was run, the counts per outcome, the figures."""
     e = html.escape
@@ -171,4 +230,5 @@ def write_campaign_html(info: dict, figures: list[Path], path: Path) -> Path:
     return path
 
 
-__all__ = ["guarantees", "plot_distributions", "plot_outcome_map", "write_campaign_html"]
+__all__ = ["boundary", "guarantees", "plot_boundary", "plot_distributions", "plot_outcome_map",
+           "write_campaign_html"]

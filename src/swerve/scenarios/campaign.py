@@ -457,6 +457,7 @@ def _write_summary(camp: Campaign, out: Path, res: dict, rows: list[dict], worke
     from swerve import __version__
     from swerve.report.campaign_plots import (
         guarantees,
+        plot_boundary,
         plot_distributions,
         plot_outcome_map,
         write_campaign_html,
@@ -469,7 +470,8 @@ def _write_summary(camp: Campaign, out: Path, res: dict, rows: list[dict], worke
             "workers": workers, "scheduler": scheduler, "swerve_version": __version__,
             "campaign_file": camp.text}
     (out / "campaign.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
-    figs = plot_outcome_map(rows, camp, out) + plot_distributions(rows, camp, out)
+    figs = (plot_outcome_map(rows, camp, out) + plot_boundary(rows, camp, out)
+            + plot_distributions(rows, camp, out))
     write_campaign_html(info, figs, out / "campaign.html")
 
 

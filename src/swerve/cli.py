@@ -63,8 +63,8 @@ def design(
     plant: Annotated[str, typer.Option(help="Plant the planner's ceiling is validated on "
                                             "(the car as simulated).")] = "single-track",
     controller: Annotated[str | None, typer.Option(
-        help="The tracker the planner's T_min and ceiling are for: lqr-preview (swerve run's "
-             "default), cpc or cpc-ff.")] = None,
+        help="The tracker the planner's T_min and ceiling are for: cpc (swerve run's "
+             "default), lqr-preview or cpc-ff.")] = None,
 ) -> None:
     """Design the curvature preview controller: loops, margins, T_r, f_bw and T_min; the
     tracker swerve run follows the plan with (its bandwidth and T_min), and the planner's
@@ -180,9 +180,10 @@ def run(
              "last-point (act when the last point to brake or steer is about to pass; "
              "CommonRoad default).")] = None,
     controller: Annotated[str | None, typer.Option(
-        help="Tracker: lqr-preview (the speed-scheduled LQ preview law, the default), cpc "
-             "(the paper's CPC) or cpc-ff (the CPC around a model-inversion feedforward); "
-             "default: the scenario's [controller] name.")] = None,
+        help="Tracker: cpc (the paper's CPC, the default), lqr-preview (the speed-scheduled "
+             "LQ preview law: tighter on the design's car, far less robust to another) or "
+             "cpc-ff (the CPC around a model-inversion feedforward); default: the scenario's "
+             "[controller] name.")] = None,
     error_aware: Annotated[bool | None, typer.Option(
         "--error-aware/--no-error-aware",
         help="Widen y_safe and the road-edge margin by the tracker's predicted tracking error "

@@ -24,12 +24,14 @@ def _lqr(v, mu=0.9):
     return design_lqr(design_cpc(COMPACT_SEDAN, ActuatorParams(), v, mu))
 
 
-def test_the_default_tracker_is_the_lq_preview_law():
-    assert DEFAULT_TRACKER == "lqr-preview"
-    d = tracker_design(None, design_cpc(COMPACT_SEDAN, ActuatorParams(), 25.0, 0.9))
-    assert d.name == "lqr-preview" and tracker_design(None, d) is d
-    assert tracker(None, d).name == "lqr-preview"
-    assert tracker("cpc", d).name == "cpc"  # the paper's CPC from the same design
+def test_the_lq_preview_law_is_designed_beside_the_cpc():
+    assert DEFAULT_TRACKER == "cpc"  # the robust one (see swerve.control.trackers)
+    cpc = design_cpc(COMPACT_SEDAN, ActuatorParams(), 25.0, 0.9)
+    d = tracker_design("lqr-preview", cpc)
+    assert d.name == "lqr-preview" and d.cpc is cpc and tracker_design("lqr-preview", d) is d
+    assert tracker_design(None, d) is cpc
+    assert tracker("lqr-preview", d).name == "lqr-preview"
+    assert tracker(None, d).name == "cpc"  # the paper's CPC from the same design
 
 
 @pytest.mark.parametrize("v", [8.0, 25.0, 36.0])
@@ -67,7 +69,7 @@ def test_gains_are_scheduled_over_speed():
     mid = 0.5 * (d.speeds[2] + d.speeds[3])
     Km, _ = d.gains(mid)
     assert np.allclose(Km, 0.5 * (d.K[2] + d.K[3]))
-    ctrl = tracker(None, d)
+    ctrl = tracker("lqr-preview", d)
     from swerve.control.base import Measurement
 
     m = Measurement()
@@ -112,19 +114,18 @@ def test_a_gyro_bias_leaves_the_offset_the_model_predicts():
     m = lp.model
     x = np.linalg.solve(np.eye(m.n) - lp.Ac, -m.Gam * lp.K[1] * 0.01)
     res = simulate(make_plant("single-track", COMPACT_SEDAN, ActuatorParams(), mu=0.9),
-                   tracker(None, d), _straight(), duration=12.0, v0=25.0,
+                   tracker("lqr-preview", d), _straight(), duration=12.0, v0=25.0,
                    sensor=Perturbation(gyro_bias=0.01).sensor(), stop_at_standstill=False)
     assert res.arrays["e_cg"][-1] == pytest.approx(x[m.I_E], rel=0.05)
 
 
 def test_swerve_design_states_the_tracker():
-    res = CliRunner().invoke(app, ["design", "--json"])
+    res = CliRunner().invoke(app, ["design", "--json", "--controller", "lqr-preview"])
     assert res.exit_code == 0, res.output
     doc = json.loads(res.output)
     tr = doc["tracker"]
     d = _lqr(90 / 3.6)
     assert tr["name"] == "lqr-preview" and tr["T_min_s"] == pytest.approx(d.T_min)
     assert tr["rho_rate_max_1pms"] > 0.0 and "robust_stiffness_at_design_speed" in tr
-    cpc = CliRunner().invoke(app, ["design", "--json", "--controller", "cpc"])
-    assert json.loads(cpc.output)["tracker"]["T_min_s"] == pytest.approx(
-        doc["preview"]["T_min_s"])
+    cpc = json.loads(CliRunner().invoke(app, ["design", "--json"]).output)["tracker"]
+    assert cpc["name"] == "cpc" and cpc["T_min_s"] == pytest.approx(doc["preview"]["T_min_s"])

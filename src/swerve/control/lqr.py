@@ -1,4 +1,4 @@
-"""``lqr-preview``, swerve's default tracker at run time: the LQ preview law, speed-scheduled.
+"""``lqr-preview`` at run time: the LQ preview law, speed-scheduled.
 
 u = -K(v) x + sum_i h_i(v) kappa(s + i v dt) (:mod:`swerve.control.baselines.lqr`, the gains of
 :class:`swerve.control.design.lqr.LQRDesign` interpolated at the measured speed, re-read when

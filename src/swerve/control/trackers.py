@@ -1,15 +1,21 @@
 """The trackers ``swerve run`` can follow a plan with, built from a CPC design, by name.
 
-``lqr-preview`` (the default) is the speed-scheduled LQ preview law designed beside the CPC
-(:mod:`swerve.control.design.lqr`): on the default plant it meets the paper's tracking claims
-(wide bend < 0.25 m at 70-90 km/h, the double lane change no worse than the look-ahead
-baseline) and tracks the paper's limit manoeuvre (``paper-scenario-1``) to 0.09 m where the
-CPC leaves 0.18 m. ``cpc`` is the paper's curvature preview controller
-(:mod:`swerve.control.cpc`); ``cpc-ff`` adds the model-inversion feedforward
-(:mod:`swerve.control.cpc_ff`), exact in the tyres' linear range but violent at the limit (its
-inverse of the CoG path asks the car's lightly damped zero dynamics, 0.27 m on scenario 1).
-Each has its own bandwidth, and so T_min, computed the same way (eq. 9's relative error);
-``lqr-preview`` and ``cpc`` their closed-loop model for the error-aware margin.
+``cpc`` (the default) is the paper's curvature preview controller (:mod:`swerve.control.cpc`).
+``lqr-preview`` is the speed-scheduled LQ preview law designed beside it
+(:mod:`swerve.control.design.lqr`): on the design's own car it meets the paper's tracking
+claims where the CPC does not (wide bend 11.8 cm at 90 km/h against 23.9; the double lane
+change 2.4-3.7 cm against the look-ahead baseline's 7.4-10.5; ``paper-scenario-1`` 0.11 m on
+the built-in plant and 0.05 m on the CommonRoad MB car against 0.18 and 0.16), but it is not
+robust to a car that differs from its design: measured on ``paper-scenario-1`` (designed for
+mu 0.9), an actuator 50 ms slower than designed for leaves 4.6 m of error at mu 0.9 (the CPC
+0.24 m) and a road of mu 0.8 3.6 m (the CPC 0.29 m); it is also not stable on every tyre the
+error-aware margin assumes (a front axle 1.5 times stiffer than designed for at 90 km/h). So
+the default stays the robust CPC and ``lqr-preview`` is the choice where the car is known.
+``cpc-ff`` adds the model-inversion feedforward (:mod:`swerve.control.cpc_ff`), exact in the
+tyres' linear range but violent at the limit (its inverse of the CoG path asks the car's lightly
+damped zero dynamics: 0.27 m on scenario 1). Each has its own bandwidth, and so T_min, computed
+the same way (eq. 9's relative error); ``cpc`` and ``lqr-preview`` their closed-loop model for
+the error-aware margin.
 """
 
 from __future__ import annotations
@@ -17,11 +23,11 @@ from __future__ import annotations
 from swerve.control.base import Controller
 from swerve.errors import ParameterError
 
-TRACKERS = ("lqr-preview", "cpc", "cpc-ff")
+TRACKERS = ("cpc", "lqr-preview", "cpc-ff")
 """Tracker names ``[controller] name`` and ``swerve run --controller`` accept."""
-DEFAULT_TRACKER = "lqr-preview"
+DEFAULT_TRACKER = "cpc"
 """The tracker of a run that names none."""
-MODELLED = ("lqr-preview", "cpc")
+MODELLED = ("cpc", "lqr-preview")
 """Trackers whose closed loop the error-aware planner predicts (and validates a ceiling for)."""
 
 

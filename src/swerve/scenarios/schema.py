@@ -172,9 +172,9 @@ class PlannerTable(_Strict):
 
 
 class ControllerTable(_Strict):
-    """``[controller]``: the tracker that follows the plan (None: the default, ``lqr-preview``)."""
+    """``[controller]``: the tracker that follows the plan (None: the default, ``cpc``)."""
 
-    name: Literal["lqr-preview", "cpc", "cpc-ff"] | None = None
+    name: Literal["cpc", "lqr-preview", "cpc-ff"] | None = None
 
 
 class PlantTable(_Strict):

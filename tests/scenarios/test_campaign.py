@@ -163,30 +163,54 @@ def test_a_point_that_cannot_be_run_is_a_refused_row(tmp_path):
 
 def test_the_avoidance_boundary_is_where_every_larger_gap_is_avoided(tmp_path):
     """The boundary at a speed is the smallest gap from which every point (pooled over the
-    other axes) was avoided; the figure draws it against the planner's last point to steer."""
+    other axes, or of one value of the first mismatch axis) was avoided; the figure draws it
+    against the planner's last point to steer (the median)."""
     from types import SimpleNamespace
 
-    from swerve.report.campaign_plots import boundary, plot_boundary
+    from swerve.report.campaign_plots import plot_boundary
+    from swerve.report.campaign_stats import stats_of
 
     def row(v, g, mu, outcome, lps):
-        return {"speed_kmh": v, "gap_m": g, "mu": mu, "outcome": outcome,
+        return {"speed_kmh": v, "gap_m": g, "mu": mu, "outcome": outcome, "verdict": "avoid",
+                "min_clearance_m": 0.4, "max_tracking_error_m": 0.1,
                 "last_point_to_steer_m": lps}
 
-    rows = [row(50.0, g, mu, "avoided" if g >= 20 else "collision", 15.0)
-            for g in (10.0, 20.0, 30.0) for mu in (0.5, 0.9)]
-    rows += [row(90.0, g, 0.5, "avoided" if g == 30 else "collision", 28.0)
-             for g in (10.0, 20.0, 30.0)]
-    rows += [row(90.0, g, 0.9, "avoided" if g >= 20 else "collision", 18.0)
-             for g in (10.0, 20.0, 30.0)]
     gaps = (10.0, 20.0, 30.0)
-    assert boundary(rows, 50.0, gaps) == 20.0
-    assert boundary(rows, 90.0, gaps) == 30.0  # pooled: mu 0.5 needs 30 m
-    assert boundary(rows, 90.0, gaps, lambda r: r["mu"] == 0.9) == 20.0
-    rows.append(row(90.0, 30.0, 0.9, "collision", 18.0))  # a larger gap not avoided
-    assert boundary(rows, 90.0, gaps, lambda r: r["mu"] == 0.9) is None
+    rows = [row(50.0, g, mu, "avoided" if g >= 20 else "collision", 15.0)
+            for g in gaps for mu in (0.5, 0.9)]
+    rows += [row(90.0, g, 0.5, "avoided" if g == 30 else "collision", 28.0) for g in gaps]
+    rows += [row(90.0, g, 0.9, "avoided" if g >= 20 else "collision", 18.0) for g in gaps]
     camp = SimpleNamespace(name="t", axes={"speed_kmh": (50.0, 90.0), "gap_m": gaps,
                                            "mu": (0.5, 0.9)})
-    (fig,) = plot_boundary(rows, camp, tmp_path)
+    st = stats_of(rows, camp)
+    assert st.other == "mu"
+    assert st.boundary(50.0, 0.5) == st.boundary(50.0, 0.9) == 20.0
+    assert st.boundary(90.0, 0.5) == 30.0 and st.boundary(90.0, 0.9) == 20.0
+    assert st.last_point(90.0, 0.5) == 28.0
+    assert st.counts["avoided"] == 7 and st.done == 12
+    (g05, g09) = st.guarantees()
+    assert g05["points"] == 6 and g05["avoid_ended_in_collision"] == 3 and not g05["holds"]
+    st.add([row(90.0, 30.0, 0.9, "collision", 18.0)])  # a larger gap not avoided
+    assert st.boundary(90.0, 0.9) is None
+    (fig,) = plot_boundary(st, camp, tmp_path)
     assert fig.name == "campaign_boundary.png" and fig.stat().st_size > 0
     camp.axes["gap_m"] = (30.0,)
-    assert plot_boundary(rows, camp, tmp_path) == []
+    assert plot_boundary(stats_of(rows, camp), camp, tmp_path) == []
+
+
+def test_the_summary_streams_and_samples(tmp_path):
+    """The distributions keep a uniform sample of at most SAMPLE runs; counts stay exact."""
+    from types import SimpleNamespace
+
+    from swerve.report.campaign_stats import CampaignStats
+
+    camp = SimpleNamespace(axes={"gyro_bias_radps": (0.0, 0.01)})
+    st = CampaignStats(camp.axes, sample=50)
+    st.add({"gyro_bias_radps": 0.01 * (i % 2), "outcome": "avoided", "verdict": "avoid",
+            "min_clearance_m": i / 1000.0, "max_tracking_error_m": 0.0}
+           for i in range(1000))
+    assert st.done == 1000 and st.counts["avoided"] == 1000
+    d = st.distribution("gyro_bias_radps", 0.0, "min_clearance_m")
+    assert len(d) == 50 and len(set(d)) == 50 and max(d) > 0.5  # a sample of the whole stream
+    assert [g["points"] for g in st.guarantees()] == [500, 500]
+    assert [g["avoided_below_y_safe"] for g in st.guarantees()] == [145, 145]

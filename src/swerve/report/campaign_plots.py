@@ -6,6 +6,8 @@ import html
 import math
 from pathlib import Path
 
+from swerve.report.campaign_stats import MISMATCH, CampaignStats, stats_of
+
 OUTCOME_COLOURS = {"avoided": "#2a8a3a", "braked": "#c78a00", "no_threat": "#7fb3d5",
                    "collision": "#b3261e", "plant_error": "#6a1b9a", "refused": "#9e9e9e"}
 UNITS = {"speed_kmh": "km/h", "gap_m": "m", "mu": "", "design_mu": "",
@@ -28,30 +30,29 @@ def _label(axis: str) -> str:
     return NAMES.get(axis, axis) + (f" [{u}]" if u else "")
 
 
-def plot_outcome_map(rows: list[dict], camp, out: Path) -> list[Path]:
+def plot_outcome_map(stats: CampaignStats, camp, out: Path) -> list[Path]:
     """``campaign_map.png``: the share of each outcome at every value pair of the first two
     varied numeric axes (all other axes pooled); nothing if fewer than two axes vary."""
-    varied = [k for k, v in camp.axes.items() if len(v) > 1 and k != "plant"]
-    if len(varied) < 2 or not rows:
+    if stats.map_axes is None or not stats.done:
         return []
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ax_x, ax_y = varied[0], varied[1]
+    ax_x, ax_y = stats.map_axes
     xs, ys = list(camp.axes[ax_x]), list(camp.axes[ax_y])
     fig, ax = plt.subplots(figsize=(8, 5.5))
     dx = min((b - a for a, b in zip(xs, xs[1:], strict=False)), default=1.0)
     dy = min((b - a for a, b in zip(ys, ys[1:], strict=False)), default=1.0)
     for x in xs:
         for y in ys:
-            rs = [r for r in rows if r.get(ax_x) == x and r.get(ax_y) == y]
-            if not rs:
+            sh = stats.shares(x, y)
+            if not sh:
                 continue
             left = x - 0.4 * dx
             for outcome, colour in OUTCOME_COLOURS.items():
-                share = sum(r["outcome"] == outcome for r in rs) / len(rs)
+                share = sh.get(outcome, 0.0)
                 if share > 0.0:
                     ax.bar(left + 0.4 * dx * share, 0.8 * dy, width=0.8 * dx * share,
                            bottom=y - 0.4 * dy, color=colour, edgecolor="none")
@@ -71,52 +72,27 @@ def plot_outcome_map(rows: list[dict], camp, out: Path) -> list[Path]:
     return [path]
 
 
-MISMATCH = ("design_mu", "mu", "actuator_delay_s", "actuator_hz", "stiffness_scale",
-            "gyro_bias_radps", "position_noise_m", "track_dropout", "track_jitter_m",
-            "detection_delay_s", "obstacle_lateral_speed_mps")
-"""Axes over which the guarantees table and the distributions are drawn (the world against the
-design), in this order."""
-
-
 def guarantees(rows: list[dict], camp, y_safe: float = 0.3) -> list[dict]:
-    """Per varied mismatch axis and value: the points, how many swerves (an ``Avoid``) ended
-    in a collision or a plant error, how many avoided runs cleared by less than y_safe - 1 cm,
-    and whether both guarantees still hold there."""
-    out = []
-    for axis in MISMATCH:
-        vals = camp.axes.get(axis, ())
-        if len(vals) < 2:
-            continue
-        for val in vals:
-            rs = [r for r in rows if r.get(axis) == val]
-            bad_avoid = sum(1 for r in rs if r.get("verdict") == "avoid"
-                            and r["outcome"] in ("collision", "plant_error"))
-            below = sum(1 for r in rs if r["outcome"] == "avoided"
-                        and (r.get("min_clearance_m") or 0.0) < y_safe - 0.01)
-            out.append({"axis": axis, "value": val, "points": len(rs),
-                        "avoid_ended_in_collision": bad_avoid, "avoided_below_y_safe": below,
-                        "holds": bad_avoid == 0 and below == 0})
-    return out
+    """:meth:`CampaignStats.guarantees` of a list of rows."""
+    return stats_of(rows, camp, y_safe).guarantees()
 
 
-def plot_distributions(rows: list[dict], camp, out: Path) -> list[Path]:
+def plot_distributions(stats: CampaignStats, camp, out: Path) -> list[Path]:
     """``campaign_<axis>.png`` per varied mismatch axis: the avoided runs' min clearance and
-    max tracking error at each of its values (box plots)."""
+    max tracking error at each of its values (box plots; of a sample of at most
+    :data:`~swerve.report.campaign_stats.SAMPLE` runs per value)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     paths = []
-    for axis in MISMATCH:
-        vals = camp.axes.get(axis, ())
-        if len(vals) < 2:
-            continue
+    for axis in stats.mismatch:
+        vals = camp.axes[axis]
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
         for ax, key, label in ((a1, "min_clearance_m", "min clearance [m]"),
                                (a2, "max_tracking_error_m", "max tracking error [m]")):
-            data = [[r[key] for r in rows if r.get(axis) == v and r["outcome"] == "avoided"
-                     and r.get(key) is not None] for v in vals]
+            data = [stats.distribution(axis, v, key) for v in vals]
             pos = [i for i, d in enumerate(data) if d]
             if pos:
                 ax.boxplot([data[i] for i in pos], positions=pos, widths=0.6)
@@ -124,7 +100,8 @@ def plot_distributions(rows: list[dict], camp, out: Path) -> list[Path]:
             ax.set_xlabel(_label(axis))
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
-        a1.axhline(0.3, color="#b3261e", ls="--", lw=1, label="y_safe 0.3 m")
+        a1.axhline(stats.y_safe, color="#b3261e", ls="--", lw=1,
+                   label=f"y_safe {stats.y_safe:g} m")
         a1.legend(fontsize=8)
         fig.suptitle(f"{camp.name}: avoided runs per {NAMES.get(axis, axis)}")
         fig.tight_layout()
@@ -135,53 +112,33 @@ def plot_distributions(rows: list[dict], camp, out: Path) -> list[Path]:
     return paths
 
 
-def boundary(rows: list[dict], speed: float, gaps, where=None) -> float | None:
-    """The avoidance boundary at ``speed``: the smallest gap from which every point at that
-    gap and every larger one (pooled over the other axes, filtered by ``where``) was avoided
-    (None: not even the largest gap was)."""
-    out = None
-    for g in sorted(gaps, reverse=True):
-        rs = [r for r in rows if r.get("speed_kmh") == speed and r.get("gap_m") == g
-              and (where is None or where(r))]
-        if not rs or any(r["outcome"] != "avoided" for r in rs):
-            break
-        out = g
-    return out
-
-
-def plot_boundary(rows: list[dict], camp, out: Path) -> list[Path]:
-    """``campaign_boundary.png``: per ego speed, the avoidance boundary (:func:`boundary`)
-    against the last point to steer the planner reported at the first planning (the median
-    over the points at that speed), one colour per value of the first other varied axis; beyond
-    its last point the car must get through, so the boundary should be at or before it.
-    Nothing unless both the speed and the gap vary."""
+def plot_boundary(stats: CampaignStats, camp, out: Path) -> list[Path]:
+    """``campaign_boundary.png``: per ego speed, the avoidance boundary
+    (:meth:`CampaignStats.boundary`, at the gap axis's resolution) against the last point to
+    steer the planner reported at the first planning (the median over the points at that
+    speed), one colour per value of the first varied mismatch axis; beyond its last point the
+    car must get through, so the boundary should be at or before it. Nothing unless both the
+    speed and the gap vary."""
     speeds, gaps = camp.axes.get("speed_kmh", ()), camp.axes.get("gap_m", ())
-    if len(speeds) < 2 or len(gaps) < 2 or not rows:
+    if len(speeds) < 2 or len(gaps) < 2 or not stats.done:
         return []
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    other = next((k for k in MISMATCH if len(camp.axes.get(k, ())) > 1), None)
+    other = stats.other
     groups = list(camp.axes[other]) if other else [None]
     fig, ax = plt.subplots(figsize=(8, 5))
     for i, val in enumerate(groups):
-        def where(r, val=val):
-            return other is None or r.get(other) == val
-
         colour = f"C{i % 10}"
         name = f"{NAMES.get(other, other)} {val:g}" if other else "all points"
-        bnd = [boundary(rows, v, gaps, where) for v in speeds]
-        lps = []
-        for v in speeds:
-            ls = sorted(r["last_point_to_steer_m"] for r in rows if r.get("speed_kmh") == v
-                        and where(r) and r.get("last_point_to_steer_m") is not None)
-            lps.append(ls[len(ls) // 2] if ls else math.nan)
+        bnd = [stats.boundary(v, val) for v in speeds]
+        lps = [stats.last_point(v, val) for v in speeds]
         ax.plot(speeds, [math.nan if b is None else b for b in bnd], "o-", color=colour,
                 label=f"avoided from this gap on ({name})")
-        ax.plot(speeds, lps, "s--", color=colour, mfc="none",
-                label=f"planner's last point to steer ({name})")
+        ax.plot(speeds, [math.nan if x is None else x for x in lps], "s--", color=colour,
+                mfc="none", label=f"planner's last point to steer ({name})")
     ax.set_xlabel(_label("speed_kmh"))
     ax.set_ylabel("obstacle gap at detection [m]")
     ax.set_title(f"{camp.name}: avoidance boundary against the planner's last point to steer")
@@ -230,5 +187,5 @@ def write_campaign_html(info: dict, figures: list[Path], path: Path) -> Path:
     return path
 
 
-__all__ = ["boundary", "guarantees", "plot_boundary", "plot_distributions", "plot_outcome_map",
+__all__ = ["MISMATCH", "guarantees", "plot_boundary", "plot_distributions", "plot_outcome_map",
            "write_campaign_html"]

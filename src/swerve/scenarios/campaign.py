@@ -369,13 +369,28 @@ def _cell(x):
     return x
 
 
-def read_rows(out: Path) -> list[dict]:
-    """Every row of ``out/rows``, in point order (the axes' enumeration) where known."""
+def read_rows(out: Path, columns: list[str] | None = None,
+              keys: set[str] | None = None) -> list[dict]:
+    """The rows of ``out/rows`` (only ``columns``, None: all; only the points of ``keys``,
+    None: all), read batch by batch so that only what is kept is held."""
     import pyarrow.dataset as ds
 
     if not (out / "rows").is_dir():
         return []
-    return ds.dataset(out / "rows", format="parquet").to_table().to_pylist()
+    dset = ds.dataset(out / "rows", format="parquet")
+    if columns is not None:
+        have = set(dset.schema.names)
+        columns = [c for c in dict.fromkeys([*columns, "point_key"]) if c in have]
+    rows: list[dict] = []
+    for batch in dset.to_batches(columns=columns):
+        part = batch.to_pylist()
+        rows.extend(part if keys is None else (r for r in part if r["point_key"] in keys))
+    return rows
+
+
+SUMMARY_COLUMNS = ["outcome", "verdict", "min_clearance_m", "max_tracking_error_m",
+                   "last_point_to_steer_m"]
+"""The row columns the summary, its table and figures read (with the campaign's axes)."""
 
 
 # ---------------------------------------------------------------------------------- running
@@ -443,35 +458,61 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
                 if progress is not None:
                     progress(n_done, total)
                 fut.release()
-    rows = read_rows(out)
-    keys = {point_key(p) for p in camp.points()}
-    rows = [r for r in rows if r["point_key"] in keys]
-    counts = {k: sum(r["outcome"] == k for r in rows) for k in OUTCOMES}
-    res = {"points": total, "done": len(rows), "counts": counts,
+    stats = campaign_stats(out, camp)
+    counts = {k: stats.counts.get(k, 0) for k in OUTCOMES}
+    res = {"points": total, "done": stats.done, "counts": counts,
            "wall_time_s": time.perf_counter() - t0}
-    _write_summary(camp, out, res, rows, workers if scheduler is None else None, scheduler)
+    _write_summary(camp, out, res, stats, workers if scheduler is None else None, scheduler)
     return res
 
 
-def _write_summary(camp: Campaign, out: Path, res: dict, rows: list[dict], workers, scheduler):
+def campaign_stats(out: Path, camp: Campaign):
+    """The :class:`~swerve.report.campaign_stats.CampaignStats` of the rows in ``out`` that
+    are this campaign's points (every axis value one of its axis's; a folder may hold rows of
+    an earlier, other campaign), read batch by batch, only the summary's columns: memory is
+    bounded by the batch and the axes, not by the grid."""
+    import pyarrow.parquet as pq
+
+    from swerve.report.campaign_stats import CampaignStats
+
+    stats = CampaignStats(camp.axes, _scenario(camp.scenario).planner.safety_margin_m)
+    if not (out / "rows").is_dir():
+        return stats
+    # one part file at a time, closed after (a dataset object keeps every file's metadata:
+    # memory that grows with the number of chunks)
+    for f in sorted((out / "rows").glob("*.parquet")):
+        with pq.ParquetFile(f) as pf:
+            have = set(pf.schema_arrow.names)
+            cols = [c for c in dict.fromkeys(SUMMARY_COLUMNS + list(camp.axes)) if c in have]
+            allowed = {k: set(v) for k, v in camp.axes.items() if k in have}
+            for batch in pf.iter_batches(batch_size=STATS_BATCH, columns=cols,
+                                         use_threads=False):
+                stats.add(r for r in batch.to_pylist()
+                          if all(r[k] in vals for k, vals in allowed.items()))
+    return stats
+
+
+STATS_BATCH = 4096
+"""Rows the summary reads at a time."""
+
+
+def _write_summary(camp: Campaign, out: Path, res: dict, stats, workers, scheduler):
     from swerve import __version__
     from swerve.report.campaign_plots import (
-        guarantees,
         plot_boundary,
         plot_distributions,
         plot_outcome_map,
         write_campaign_html,
     )
 
-    y_safe = _scenario(camp.scenario).planner.safety_margin_m
     info = {**res, "scenario": camp.scenario, "plant": camp.plant, "name": camp.name,
-            "guarantees": guarantees(rows, camp, y_safe),
+            "guarantees": stats.guarantees(),
             "axes": {k: list(v) for k, v in camp.axes.items()}, "chunk_size": camp.chunk_size,
             "workers": workers, "scheduler": scheduler, "swerve_version": __version__,
             "campaign_file": camp.text}
     (out / "campaign.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
-    figs = (plot_outcome_map(rows, camp, out) + plot_boundary(rows, camp, out)
-            + plot_distributions(rows, camp, out))
+    figs = (plot_outcome_map(stats, camp, out) + plot_boundary(stats, camp, out)
+            + plot_distributions(stats, camp, out))
     write_campaign_html(info, figs, out / "campaign.html")
 
 

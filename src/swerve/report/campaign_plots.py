@@ -141,7 +141,11 @@ def plot_boundary(stats: CampaignStats, camp, out: Path) -> list[Path]:
                 mfc="none", label=f"planner's last point to steer ({name})")
     ax.set_xlabel(_label("speed_kmh"))
     ax.set_ylabel("obstacle gap at detection [m]")
-    ax.set_title(f"{camp.name}: avoidance boundary against the planner's last point to steer")
+    pooled = [k for k in camp.axes if k not in ("speed_kmh", "gap_m", other)
+              and len(camp.axes[k]) > 1]
+    ax.set_title(f"{camp.name}: avoidance boundary against the planner's last point to steer"
+                 + (f"\n(pooled over {', '.join(pooled)}: a gap is avoided when every point "
+                    f"at it is)" if pooled else ""), fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()

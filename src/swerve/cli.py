@@ -478,6 +478,9 @@ def sweep(
     keep_min_period: Annotated[bool, typer.Option(
         "--keep-min-period", help="Keep a TOML scenario's [planner] min_period_s at every "
                                   "point (default: each point's own design's T_min).")] = False,
+    controller: Annotated[str | None, typer.Option(
+        help="Tracker of every point: cpc, lqr-preview or cpc-ff (default: the scenario's "
+             "[controller] name).")] = None,
 ) -> None:
     """Closed-loop runs of one scenario over speeds, obstacle gaps and frictions: where can
     the car swerve, where must it brake? Writes sweep.json, sweep.csv and three maps."""
@@ -516,7 +519,7 @@ def sweep(
 
     try:
         res = run_sweep(scenario, grid, plant=plant, workers=n, progress=progress,
-                        keep_min_period=keep_min_period)
+                        keep_min_period=keep_min_period, controller=controller)
     except SwerveError as e:
         _fail(e)
     files = write_sweep(res, out if out is not None else Path("out") / f"sweep-{name}")

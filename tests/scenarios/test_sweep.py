@@ -211,12 +211,33 @@ def test_cli_sweep_writes_the_map(tmp_path):
     (["--mu", "1.8"], "--mu"),
     (["--workers", "0"], "--workers"),
     (["--plant", "bicycle"], "--plant"),
+    (["--controller", "pid"], "controller must be one of"),
     (["no-such-scenario"], "unknown scenario"),
 ])
 def test_cli_bad_input_exits_2_naming_it(args, word, tmp_path):
     res = CliRunner().invoke(app, ["sweep", *args, "--out", str(tmp_path)])
     assert res.exit_code == 2, res.output
     assert word in res.output and "Traceback" not in res.output
+
+
+def test_cli_sweep_with_another_tracker(small, tmp_path):
+    """--controller: every point tracked by it, with its own T_min; sweep.json says which."""
+    from swerve.control.design import design_cpc
+    from swerve.control.trackers import tracker_design
+    from swerve.vehicle import ActuatorParams
+
+    res = CliRunner().invoke(app, ["sweep", "paper-scenario-1", "--speeds-kmh", "90",
+                                   "--gaps-m", "40", "--workers", "1", "--out",
+                                   str(tmp_path), "--json", "--controller", "lqr-preview"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out["controller"] == "lqr-preview"
+    sc = load("paper-scenario-1")
+    act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
+    d = tracker_design("lqr-preview", design_cpc(sc.vehicle.params(), act, 25.0, 0.9))
+    (row,) = out["rows"]
+    assert row["outcome"] == "avoided" and row["T_min_s"] == pytest.approx(d.T_min)
+    assert small["controller"] == "cpc"
 
 
 def test_each_point_gets_its_own_design_t_min(small):

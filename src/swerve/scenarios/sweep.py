@@ -209,8 +209,10 @@ def _row(speed_kmh: float, gap_m: float, mu: float, summary: dict | None,
 
 
 def run_group(source: str, speed_kmh: float, mu: float, gaps_m: Sequence[float],
-              plant: str | None = None, keep_min_period: bool = False) -> list[dict]:
-    """Every gap at one speed and friction: one design, one closed-loop run per gap."""
+              plant: str | None = None, keep_min_period: bool = False,
+              controller: str | None = None) -> list[dict]:
+    """Every gap at one speed and friction: one design, one closed-loop run per gap (tracked
+    by ``controller``, None: the scenario's)."""
     from swerve.control.design import design_cpc
     from swerve.scenarios.run import run_case
     from swerve.vehicle.actuator import ActuatorParams
@@ -219,6 +221,8 @@ def run_group(source: str, speed_kmh: float, mu: float, gaps_m: Sequence[float],
     for gap in gaps_m:
         try:
             case = point_case(source, speed_kmh, gap, mu, keep_min_period=keep_min_period)
+            if controller is not None:
+                case = case.with_controller(controller)
         except ScenarioError as e:  # this point cannot be represented: a refusal is a result
             rows.append(_row(speed_kmh, gap, mu, None, str(e)))
             continue
@@ -256,13 +260,19 @@ def _by_speed(rows: list[dict]) -> list[dict]:
 
 def sweep(source: str, grid: SweepGrid, *, plant: str | None = None, workers: int = 1,
           progress: Callable[[int, int], None] | None = None,
-          keep_min_period: bool = False) -> dict:
+          keep_min_period: bool = False, controller: str | None = None) -> dict:
     """Run every grid point; the ``sweep.json`` object (rows, counts, per-speed boundaries).
 
     Each point's T_min is its own design's (``T_min_source = "design"``), unless
     ``keep_min_period`` keeps a TOML scenario's ``[planner] min_period_s`` at every point
-    (``"scenario"``; points of a scenario without one use their design's)."""
+    (``"scenario"``; points of a scenario without one use their design's). ``controller``:
+    the tracker of every point (None: the scenario's ``[controller] name``, or the default).
+    """
     name = check_source(source)
+    if controller is not None:
+        from swerve.control.trackers import check_tracker
+
+        controller = check_tracker(controller)
     workers = int(check_range("--workers", workers, 1, 256, err=ScenarioError))
     groups = [(v, mu) for mu in grid.mus for v in grid.speeds_kmh]
     t0 = time.perf_counter()
@@ -276,14 +286,16 @@ def sweep(source: str, grid: SweepGrid, *, plant: str | None = None, workers: in
     if workers == 1:
         parts = []
         for v, mu in groups:
-            parts.append(run_group(source, v, mu, grid.gaps_m, plant, keep_min_period))
+            parts.append(run_group(source, v, mu, grid.gaps_m, plant, keep_min_period,
+                                   controller))
             tick()
     else:
         parts = _dask_groups(source, groups, grid.gaps_m, plant, workers, tick,
-                             keep_min_period)
+                             keep_min_period, controller)
     rows = [r for part in parts for r in part]
     counts = {k: sum(r["outcome"] == k for r in rows) for k in OUTCOMES}
-    return {"scenario": name, "source": str(source), "plant": plant, "points": len(rows),
+    return {"scenario": name, "source": str(source), "plant": plant,
+            "controller": controller or _scenario_tracker(source), "points": len(rows),
             "T_min_source": _t_min_source(source, keep_min_period),
             "grid": {"speeds_kmh": list(grid.speeds_kmh), "gaps_m": list(grid.gaps_m),
                      "mus": list(grid.mus)},
@@ -301,8 +313,20 @@ def _t_min_source(source: str, keep_min_period: bool) -> str:
     return "scenario" if load(source).planner.min_period_s is not None else "design"
 
 
+def _scenario_tracker(source: str) -> str:
+    """The tracker a point of ``source`` follows without ``--controller``."""
+    from swerve.control.trackers import DEFAULT_TRACKER
+
+    if _is_xml(source):
+        return DEFAULT_TRACKER
+    from swerve.scenarios.builtin import load
+
+    return load(source).controller.name or DEFAULT_TRACKER
+
+
 def _dask_groups(source, groups, gaps, plant, workers: int, tick,
-                 keep_min_period: bool = False) -> list[list[dict]]:
+                 keep_min_period: bool = False,
+                 controller: str | None = None) -> list[list[dict]]:
     try:
         import dask
         from dask.callbacks import Callback
@@ -310,7 +334,7 @@ def _dask_groups(source, groups, gaps, plant, workers: int, tick,
         raise ScenarioError(f"--workers {workers} needs Dask (pip install 'swerve[sweep]'), or "
                             f"use --workers 1: {e}") from None
     tasks = [dask.delayed(run_group, pure=False)(source, v, mu, tuple(gaps), plant,
-                                                 keep_min_period)
+                                                 keep_min_period, controller)
              for v, mu in groups]
 
     class _Tick(Callback):

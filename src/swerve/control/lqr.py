@@ -19,11 +19,9 @@ class ScheduledLQRPreview(LQRPreviewController):
     name = "lqr-preview"
 
     def __init__(self, design) -> None:
-        K, h = design.gains(design.v)
-        from swerve.control.baselines._common import DelayedModel
-
-        model = DelayedModel(design.vehicle, design.actuator, design.v, design.mu, design.dt)
-        super().__init__(model, K, h, design.vehicle.max_steer, design.vehicle.max_steer_rate)
+        lp = design.loops()  # the design-speed loop: its model and gains
+        super().__init__(lp.model, lp.K, lp.h, design.vehicle.max_steer,
+                         design.vehicle.max_steer_rate)
         self.design = design
         self._v_gains = design.v
 

@@ -369,23 +369,14 @@ def _cell(x):
     return x
 
 
-def read_rows(out: Path, columns: list[str] | None = None,
-              keys: set[str] | None = None) -> list[dict]:
-    """The rows of ``out/rows`` (only ``columns``, None: all; only the points of ``keys``,
-    None: all), read batch by batch so that only what is kept is held."""
+def read_rows(out: Path) -> list[dict]:
+    """Every row of ``out/rows`` (a campaign's summary streams them instead:
+    :func:`campaign_stats`)."""
     import pyarrow.dataset as ds
 
     if not (out / "rows").is_dir():
         return []
-    dset = ds.dataset(out / "rows", format="parquet")
-    if columns is not None:
-        have = set(dset.schema.names)
-        columns = [c for c in dict.fromkeys([*columns, "point_key"]) if c in have]
-    rows: list[dict] = []
-    for batch in dset.to_batches(columns=columns):
-        part = batch.to_pylist()
-        rows.extend(part if keys is None else (r for r in part if r["point_key"] in keys))
-    return rows
+    return ds.dataset(out / "rows", format="parquet").to_table().to_pylist()
 
 
 SUMMARY_COLUMNS = ["outcome", "verdict", "min_clearance_m", "max_tracking_error_m",

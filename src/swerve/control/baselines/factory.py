@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 from swerve.control.base import Controller
 from swerve.control.baselines.cpc_plus import CurvaturePreviewPlus
 from swerve.control.baselines.geometric import (
@@ -26,14 +24,6 @@ _CLASSES = {
     "lqr-preview": LQRPreviewController,
     "mpc": MPCController,
 }
-
-
-@lru_cache(maxsize=32)
-def _design(vehicle, actuator, v: float, mu: float):
-    """design_cpc, memoised (a design takes ~0.4 s; tuning and tables reuse them)."""
-    from swerve.control.design import design_cpc
-
-    return design_cpc(vehicle, actuator, v, mu)
 
 
 def check_name(name: str) -> str:
@@ -67,15 +57,17 @@ def make_controller(name: str, vehicle, actuator=None, v: float = 25.0, mu: floa
     # arguments; False uses the constructors' own defaults; a dict gives the gains explicitly.
     # ``cpc`` is the paper's CPC from :func:`design_cpc` (it takes no gains).
     check_name(name)
-    if name == "lqr-preview" and tuned is None:  # swerve run's default tracker, as it runs
+    from swerve.control.design import design_cpc  # keeps its designs (tuning, tables reuse)
+
+    if name == "lqr-preview" and tuned is None:  # swerve run's tracker, as it runs
         from swerve.control.trackers import tracker
 
-        return tracker(name, _design(vehicle, actuator, float(v), float(mu)), dt)
+        return tracker(name, design_cpc(vehicle, actuator, float(v), float(mu)), dt)
     gains = resolve_gains(name, vehicle, actuator, mu, tuned)
     if name in ("cpc", "cpc-ff", "cpc+"):
         from swerve.control.trackers import tracker
 
-        design = _design(vehicle, actuator, float(v), float(mu))
+        design = design_cpc(vehicle, actuator, float(v), float(mu))
         if name in ("cpc", "cpc-ff"):
             if gains:
                 raise ParameterError(f"{name} takes no gains (it is designed), got {gains!r}")

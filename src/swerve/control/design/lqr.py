@@ -30,6 +30,7 @@ start is in the response (the prediction starts from rest at the planning instan
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -93,10 +94,19 @@ class LQRDesign:
     def loops(self, v: float | None = None, vehicle=None) -> LQRLoops:
         """The closed loop at speed v (None: the design's) with the gains at v, on ``vehicle``
         (None: the design's)."""
+        if (v is None or v == self.v) and vehicle is None:
+            return self._nominal
         v = self.v if v is None else float(v)
         K, h = self.gains(v)
         return LQRLoops(DelayedModel(vehicle or self.vehicle, self.actuator, v, self.mu,
                                      self.dt), K, h)
+
+    @functools.cached_property
+    def _nominal(self) -> LQRLoops:
+        """The loop at the design speed on the design's car (built once)."""
+        K, h = self.gains(self.v)
+        return LQRLoops(DelayedModel(self.vehicle, self.actuator, self.v, self.mu, self.dt),
+                        K, h)
 
     def controller(self, dt: float = DT):
         """The run-time tracker (:class:`swerve.control.lqr.ScheduledLQRPreview`)."""
@@ -155,7 +165,7 @@ class LQRDesign:
         """Peak road-wheel rate [rad/s] per unit step in the planned curvature rate [1/(m s)]:
         the discrete closed loop at the design speed from rest, the ramp in view of the
         preview window before it starts (what an eq. (15) quarter wave asks)."""
-        if not hasattr(self, "_rate_peak"):
+        if "_rate_peak" not in self.__dict__:
             lp = self.loops()
             m, dt = lp.model, self.dt
             n_h = len(lp.h)
@@ -168,8 +178,8 @@ class LQRDesign:
                 u = float(lp.h @ rho[k:k + n_h] - lp.K @ x)
                 x = m.Phi @ x + m.Gam * u + m.Ew * rho[k]
                 peak = max(peak, abs(float(x[m.I_DDELTA])))
-            object.__setattr__(self, "_rate_peak", peak)
-        return self._rate_peak
+            self.__dict__["_rate_peak"] = peak  # frozen: cached beside the fields
+        return self.__dict__["_rate_peak"]
 
     def to_dict(self) -> dict:
         """The ``tracker`` block of ``swerve design``'s JSON."""
@@ -289,8 +299,9 @@ def _design_lqr(cpc, w: dict) -> LQRDesign:
         K, h, _ = lq_preview_gains(model, *lq_weights(model, **w), n_prev)
         Ks.append(K)
         hs.append(h)
-    d = LQRDesign(cpc, speeds, np.array(Ks), np.array(hs), math.nan, math.nan, w)
-    f_bw = valid_bandwidth(d.loops(), cpc.specs.preview_error)
+        if v == cpc.v:
+            nominal = LQRLoops(model, K, h)
+    f_bw = valid_bandwidth(nominal, cpc.specs.preview_error)
     return LQRDesign(cpc, speeds, np.array(Ks), np.array(hs), f_bw, 1.0 / f_bw, w)
 
 

@@ -137,16 +137,16 @@ class TrackingPredictor:
         instant) rather than transformed (the CPC's e^{s T_r}, inside the plan's prefix)."""
         return hasattr(self._loops(), "simulate")
 
-    def _simulated(self, path, vehicles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t, e_cg rows, dpsi rows) of the loop simulated from rest at the planning instant
-        on each of ``vehicles``, to t_finish + PAD_S."""
+    def _simulated(self, path, vehicles):
+        """(t, rho, e_cg rows, dpsi rows) of the loop simulated from rest at the planning
+        instant on each of ``vehicles``, to t_finish + PAD_S."""
         t_end = path.t_finish + PAD_S
         n = int(math.floor(t_end / DT)) + 1
         first = self._loops(vehicles[0])
         ts = np.arange(n + first.n_preview) * DT
         rho = np.asarray(path.rho(ts), dtype=float)
         es, ps = zip(*(self._loops(var).simulate(rho, n) for var in vehicles), strict=True)
-        return ts[:n], np.array(es), np.array(ps)
+        return ts[:n], rho[:n], np.array(es), np.array(ps)
 
     @staticmethod
     def _sampled(path) -> tuple[int, np.ndarray, np.ndarray]:
@@ -169,7 +169,7 @@ class TrackingPredictor:
         the planning instant, the loop at rest on the path's initial curvature; on
         ``vehicle`` (None: the design's)."""
         if self.time_domain:
-            t, e, _ = self._simulated(path, [vehicle])
+            t, _, e, _ = self._simulated(path, [vehicle])
             return t, e[0]
         n, keep, rho = self._sampled(path)
         return (np.arange(n) * DT)[keep], self._errors(n, keep, rho, self._response(n, vehicle))
@@ -210,9 +210,13 @@ class TrackingPredictor:
         ``robust`` the worst over the car's :func:`stiffness_variants` (``nominal``: the
         design's car only)."""
         if self.time_domain:
-            _, e, dpsi = self._simulated(path, [None] if nominal else self._variants())
-            return float(np.max(bumper_excursion(e, dpsi, self.design.vehicle)))
+            return self._simulated_footprint(path, nominal)[0]
         return self._footprint(*self._sampled(path), nominal)
+
+    def _simulated_footprint(self, path, nominal: bool) -> tuple[float, np.ndarray]:
+        """(footprint excursion, rho) of the simulated loop (:meth:`footprint_error`)."""
+        _, rho, e, dpsi = self._simulated(path, [None] if nominal else self._variants())
+        return float(np.max(bumper_excursion(e, dpsi, self.design.vehicle))), rho
 
     def _footprint(self, n: int, keep: np.ndarray, rho: np.ndarray, nominal: bool) -> float:
         resp = self.responses(n)
@@ -228,10 +232,12 @@ class TrackingPredictor:
         """The planner's tracking margin [m] for ``path``: the predicted footprint error plus
         :func:`near_limit_excess` of the path's peak lateral acceleration (``nominal``: on
         the design's car only, the best estimate rather than the promise)."""
-        n, keep, rho = self._sampled(path)
-        u = float(np.max(np.abs(rho[keep]))) * self.v * self.v / (self.design.mu * G)
-        fp = (self.footprint_error(path, nominal) if self.time_domain
-              else self._footprint(n, keep, rho, nominal))
+        if self.time_domain:  # one sampling of the path serves both
+            fp, rho = self._simulated_footprint(path, nominal)
+        else:
+            n, keep, rho = self._sampled(path)
+            fp, rho = self._footprint(n, keep, rho, nominal), rho[keep]
+        u = float(np.max(np.abs(rho))) * self.v * self.v / (self.design.mu * G)
         return fp + near_limit_excess(u)
 
     def prepare(self) -> TrackingPredictor:

@@ -15,7 +15,7 @@ def test_help_lists_the_commands():
 
 
 def test_bench_sim_json_is_one_line(monkeypatch):
-    import swerve.bench as b
+    import swerve.bench.sim as b
 
     monkeypatch.setattr(b, "SIM_SECONDS", 1)
     res = runner.invoke(app, ["bench", "sim", "--json", "--repeats", "1"])

@@ -21,3 +21,10 @@ def rectangle_corners(cx, cy, yaw, length, width) -> np.ndarray:
 def rectangles(cx, cy, yaw, length, width) -> np.ndarray:
     """Shapely polygons of oriented rectangles centred at (cx, cy) (vectorised)."""
     return shapely.polygons(rectangle_corners(cx, cy, yaw, length, width))
+
+
+def footprint_to_cog(x, y, cog_to_centre: float) -> tuple[np.ndarray, np.ndarray]:
+    """The CoG positions of a footprint-centre path (x, y) (heading from the path's tangent)."""
+    dx, dy = np.gradient(x), np.gradient(y)
+    psi = np.arctan2(dy, dx)
+    return x - cog_to_centre * np.cos(psi), y - cog_to_centre * np.sin(psi)

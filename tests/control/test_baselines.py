@@ -9,20 +9,21 @@ import pytest
 from swerve.control.baselines import (
     CONTROLLERS,
     DEFAULT_GAINS,
-    GRIDS,
     LQRPreviewController,
     MPCController,
     make_controller,
-    tune,
 )
-from swerve.control.baselines import tuning as T
 from swerve.errors import ParameterError
-from swerve.road import Path, double_lane_change
+from swerve.experiments import tuning as T
+from swerve.experiments.tuning import GRIDS, tune
+from swerve.road import ReferencePath, double_lane_change
 from swerve.sim import simulate
+from swerve.units import kmh_to_mps
 from swerve.vehicle import COMPACT_SEDAN, ActuatorParams, make_plant
 
-V50 = 50.0 / 3.6
-GENTLE = Path.from_curvature([0.0, 50.0, 110.0, 600.0], [0.0, 0.0, 1.0 / 400.0, 1.0 / 400.0])
+V50 = kmh_to_mps(50.0)
+GENTLE = ReferencePath.from_curvature([0.0, 50.0, 110.0, 600.0],
+                                      [0.0, 0.0, 1.0 / 400.0, 1.0 / 400.0])
 TUNED = [n for n in CONTROLLERS if n not in ("cpc", "cpc-ff")]
 
 
@@ -84,20 +85,27 @@ def test_tune_reproduces_default_gains(name):
 
 def test_same_seed_same_gains():
     first = tune("pure-pursuit", COMPACT_SEDAN, ActuatorParams(), 1.0, seed=3)
-    for key in [k for k in T._CACHE if k[0] == "pure-pursuit" and k[4] == 3]:
-        del T._CACHE[key]  # force a second, independent search
+    assert T.clear_cache("pure-pursuit") >= 1  # force a second, independent search
     assert tune("pure-pursuit", COMPACT_SEDAN, ActuatorParams(), 1.0, seed=3) == first
     cost = T.evaluate("pure-pursuit", first, COMPACT_SEDAN, seed=3)
     assert cost == T.evaluate("pure-pursuit", first, COMPACT_SEDAN, seed=3)
     assert np.isfinite(cost)
 
 
-def test_tune_cache_is_used():
+def test_tune_cache_is_used(monkeypatch):
     g = tune("stanley", COMPACT_SEDAN, None, 1.0)
-    key = next(k for k in T._CACHE if k[0] == "stanley" and k[4] == 0)
-    T._CACHE[key] = {"k": 123.0, "k_yaw": 0.0}  # a cache hit returns the stored gains
-    assert tune("stanley", COMPACT_SEDAN, None, 1.0) == {"k": 123.0, "k_yaw": 0.0}
-    T._CACHE[key] = g
+    calls = []
+
+    def counted(name, gains, *args, **kwargs):
+        calls.append(name)
+        return 0.0  # every candidate ties: the first of the grid wins
+
+    monkeypatch.setattr(T, "evaluate", counted)
+    assert tune("stanley", COMPACT_SEDAN, None, 1.0) == g and calls == []  # a hit: no search
+    assert T.clear_cache("stanley") == 1
+    assert tune("stanley", COMPACT_SEDAN, None, 1.0) == T.candidates("stanley")[0]
+    assert calls == ["stanley"] * len(T.candidates("stanley"))  # forgotten: searched again
+    T.clear_cache("stanley")  # the stub's gains are not kept for other tests
 
 
 def test_mpc_respects_steering_rate_constraint():
@@ -148,7 +156,7 @@ def test_unconstrained_mpc_equals_lq_preview():
 def test_lq_preview_works():
     # the preview must matter: a 0.01 s window is clearly worse on the double lane change
     path = double_lane_change(70.0)
-    v = 70.0 / 3.6
+    v = kmh_to_mps(70.0)
     long = _run(LQRPreviewController.from_vehicle(COMPACT_SEDAN, None, v, 1.0), path, v, 12.0)
     short = _run(LQRPreviewController.from_vehicle(COMPACT_SEDAN, None, v, 1.0,
                                                    preview_s=0.01), path, v, 12.0)

@@ -15,11 +15,12 @@ from swerve.control.design import design_cpc
 from swerve.control.inverse import inverse_table, model_params
 from swerve.control.trackers import DEFAULT_TRACKER, TRACKERS, tracker
 from swerve.errors import ParameterError
-from swerve.road.path import Path
-from swerve.scenarios.run import case_from_scenario, run_case
+from swerve.experiments.run import case_from_scenario, run_case
+from swerve.road.path import ReferencePath
 from swerve.scenarios.schema import ControllerTable, Scenario
+from swerve.units import G
 from swerve.vehicle.actuator import ActuatorParams
-from swerve.vehicle.params import G, get_preset
+from swerve.vehicle.params import get_preset
 
 
 def _case(kmh: float, gap: float, mu: float, controller: str | None = None):
@@ -45,7 +46,7 @@ def test_steady_curve_feedforward_is_the_steady_state_steering():
     """On a constant curve from the steady state the command is constant and the model's
     yaw rate is v kappa; in the linear range the angle is L kappa + K_us v^2 kappa."""
     veh, act, mu, v, kappa = get_preset("compact-sedan"), ActuatorParams(), 0.9, 20.0, 0.002
-    path = Path.from_curvature([0.0, 500.0], [kappa, kappa], ds=0.1)
+    path = ReferencePath.from_curvature([0.0, 500.0], [kappa, kappa], ds=0.1)
     p = model_params(veh, act, mu)
     K_us = veh.mass / veh.wheelbase * (veh.l_r / (mu * veh.C_f) - veh.l_f / (mu * veh.C_r))
     beta = (veh.l_r - veh.mass * veh.l_f * v * v / (veh.wheelbase * mu * veh.C_r)) * kappa
@@ -82,7 +83,7 @@ def test_unknown_controller_in_a_scenario_names_the_key():
 def test_walking_pace_feedforward_is_kinematic():
     veh, act = get_preset("compact-sedan"), ActuatorParams()
     kappa = 0.05
-    path = Path.from_curvature([0.0, 100.0], [kappa, kappa], ds=0.1)
+    path = ReferencePath.from_curvature([0.0, 100.0], [kappa, kappa], ds=0.1)
     n = 50
     cmd, r = np.zeros(n), np.zeros(n)
     inverse_table(path.s, path.kappa, 5.0, 1.0, 0.01, n, 0.0, 0.0, model_params(veh, act, 0.9),

@@ -11,16 +11,15 @@ from scipy.signal import cont2discrete
 
 from swerve.control.base import Measurement
 from swerve.control.cpc import CurvaturePreviewController
-from swerve.control.design import design_cpc
-from swerve.road import Path
+from swerve.road import ReferencePath
 from swerve.sim import SensorModel, simulate
-from swerve.vehicle import COMPACT_SEDAN, ActuatorParams, DelayLine, make_plant
+from swerve.vehicle import COMPACT_SEDAN, DelayLine, make_plant
 from swerve.vehicle.linear import error_model_matrices
 
 
 @pytest.fixture(scope="module")
-def design90():
-    return design_cpc(COMPACT_SEDAN, ActuatorParams(), v=25.0, mu=0.9)
+def design90(design_90):
+    return design_90
 
 
 def test_yaw_rate_bias_leaves_bounded_states_and_small_error(design90):
@@ -32,7 +31,7 @@ def test_yaw_rate_bias_leaves_bounded_states_and_small_error(design90):
         states.append([*ctrl._Rr.x, *ctrl._Re.x])
         return 0.0
 
-    res = simulate(plant, ctrl, Path.straight(1700.0), duration=60.0, v0=25.0,
+    res = simulate(plant, ctrl, ReferencePath.straight(1700.0), duration=60.0, v0=25.0,
                    sensor=SensorModel(yaw_rate_bias=0.005), hook=hook)
     X = np.abs(np.array(states))
     last10 = res.t >= 50.0
@@ -76,7 +75,7 @@ def _discrete_run(design, v, rho, t_end, dt_plant=1e-3, dt_ctrl=0.01):
     line = DelayLine(design.actuator.delay_s, dt_plant)
     ctrl = CurvaturePreviewController.from_design(design, dt=dt_ctrl)
     s = np.arange(0.0, v * (t_end + 5.0), 0.05)
-    ctrl.reset(Path.from_curvature(s, rho(s / v), ds=0.05), v)
+    ctrl.reset(ReferencePath.from_curvature(s, rho(s / v), ds=0.05), v)
     x = np.zeros(6)
     m = Measurement()
     m.v = v
@@ -119,7 +118,7 @@ def test_discrete_runtime_matches_the_continuous_design(design90):
 
 def test_anti_windup_holds_the_states_at_the_limit(design90):
     ctrl = CurvaturePreviewController.from_design(design90)
-    ctrl.reset(Path.straight(100.0), 25.0)
+    ctrl.reset(ReferencePath.straight(100.0), 25.0)
     m = Measurement()
     m.v = 25.0
     m.e_cg = -50.0  # absurd error: the command saturates
@@ -145,7 +144,7 @@ def test_runtime_does_not_import_control_or_matplotlib():
 
 def test_preview_reads_curvature_v_T_r_ahead(design90):
     ctrl = CurvaturePreviewController.from_design(design90)
-    path = Path.from_curvature([0.0, 50.0, 50.0, 200.0], [0.0, 0.0, 0.01, 0.01])
+    path = ReferencePath.from_curvature([0.0, 50.0, 50.0, 200.0], [0.0, 0.0, 0.01, 0.01])
     ctrl.reset(path, 25.0)
     m = Measurement()
     m.v = 25.0

@@ -24,19 +24,20 @@ from swerve.control.design import (
     robust_T_min,
     speed_sensitivity,
 )
-from swerve.control.design.cpc import pi_for_crossover
 from swerve.control.design.frequency import GRID_W, margins, pi_response
+from swerve.control.design.yaw_loop import pi_for_crossover
 from swerve.errors import DesignError
+from swerve.units import kmh_to_mps
 from swerve.vehicle.actuator import ActuatorParams
 from swerve.vehicle.params import COMPACT_SEDAN
 
-V90 = 90.0 / 3.6
+V90 = kmh_to_mps(90.0)
 TWO_PI = 2.0 * math.pi
 
 
 @pytest.fixture(scope="module")
-def nominal() -> CPCDesign:
-    return design_cpc(COMPACT_SEDAN, None, V90, 0.9)
+def nominal(design_90) -> CPCDesign:
+    return design_90
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +136,7 @@ def test_preview_cuts_the_tracking_error(nominal):
     """Sinusoidal curvature at 0.5 f_bw, linear plant, frequency domain: with the designed T_r
     the lateral error is below 10 % of the error without preview (the issue's bar)."""
     for kmh in (50.0, 90.0, 130.0):
-        d = nominal if kmh == 90.0 else design_cpc(COMPACT_SEDAN, None, kmh / 3.6, 0.9)
+        d = nominal if kmh == 90.0 else design_cpc(COMPACT_SEDAN, None, kmh_to_mps(kmh), 0.9)
         e1, e0, bound = _ratio_at_half_bw(d, both=False)
         b1, b0, _ = _ratio_at_half_bw(d, both=True)
         assert b1 / b0 == pytest.approx(e1 / e0, rel=1e-9)  # 1/(1 + L_e) is common to both
@@ -155,7 +156,7 @@ def test_plain_pi_falls_short_of_the_half_band_bar_at_90kmh():
 
 def test_boost_costs_no_robustness(nominal):
     """The chosen boost keeps the worst yaw PM over 50-130 km/h x mu 0.3-1 at least the PI's."""
-    from swerve.control.design.cpc import ROBUST_MUS, ROBUST_SPEED_RATIOS
+    from swerve.control.design.yaw_loop import ROBUST_MUS, ROBUST_SPEED_RATIOS
 
     plain = design_cpc(COMPACT_SEDAN, None, V90, 0.9, CPCSpecs(lag=False))
     assert nominal.lead_zero is not None and nominal.lead_pole < nominal.lead_zero  # a boost
@@ -216,18 +217,18 @@ def test_integrator_remedy_bias_leaves_no_offset(nominal):
 def test_scheduled_90kmh_design_stable_over_speed_and_friction(nominal):
     for kmh in (50.0, 70.0, 90.0, 110.0, 130.0):
         for mu in (0.3, 0.5, 0.7, 0.9, 1.0):
-            lp = nominal.loops(v=kmh / 3.6, mu=mu)
+            lp = nominal.loops(v=kmh_to_mps(kmh), mu=mu)
             p5 = lp.closed_loop_poles(5)
             assert np.max(p5.real) < -0.05, (kmh, mu)
             assert np.max(lp.closed_loop_poles(8).real) < -0.05, (kmh, mu)
-            a = analyse(nominal, v=kmh / 3.6, mu=mu)
+            a = analyse(nominal, v=kmh_to_mps(kmh), mu=mu)
             assert a["input_loop"]["stable"]
             assert a["yaw_loop"]["phase_margin_deg"] > 20 and a["yaw_loop"]["gain_margin_db"] > 3
 
 
 def test_design_works_from_30_to_160_kmh():
     for kmh in (30.0, 50.0, 70.0, 110.0, 130.0, 160.0):
-        d = design_cpc(COMPACT_SEDAN, None, kmh / 3.6, 0.9)
+        d = design_cpc(COMPACT_SEDAN, None, kmh_to_mps(kmh), 0.9)
         sp = d.specs
         assert d.yaw_loop["phase_margin_deg"] >= sp.phase_margin_deg - 1.0, kmh
         assert d.yaw_loop["gain_margin_db"] >= sp.gain_margin_db - 0.2, kmh
@@ -343,7 +344,7 @@ def test_speed_sensitivity(nominal):
     fx, rd = st["fixed"], st["redesign"]
     assert fx["valid_bandwidth_hz"][1] == pytest.approx(nominal.f_bw, rel=1e-6)
     assert np.all(fx["stable"]) and np.all(rd["stable"])
-    assert fx["K_e"] == pytest.approx(nominal.K_e_ref * V90 / (np.array(sp) / 3.6))
+    assert fx["K_e"] == pytest.approx(nominal.K_e_ref * V90 / kmh_to_mps(np.array(sp)))
     assert np.all(np.diff(rd["T_r_s"]) > 0)  # more preview at higher speed
     r = preview_responses(nominal, sp)
     assert r["G_cl_over_v2"].shape == (3, len(r["f_hz"]))
@@ -372,9 +373,9 @@ def test_robust_T_min():
 
 
 def test_gain_schedule():
-    gs = GainSchedule(COMPACT_SEDAN, None, speeds=(60 / 3.6, 120 / 3.6), mus=(0.6, 1.0))
+    gs = GainSchedule(COMPACT_SEDAN, None, speeds=(kmh_to_mps(60), kmh_to_mps(120)), mus=(0.6, 1.0))
     d00 = gs.designs[0][0]
-    g = gs.gains(60 / 3.6, 0.6)
+    g = gs.gains(kmh_to_mps(60), 0.6)
     for f in GainSchedule.FIELDS:
         if getattr(d00, f) is None:  # no series term: scheduled as a cancelling zero and pole
             assert g["lead_zero"] == pytest.approx(g["lead_pole"])
@@ -386,16 +387,16 @@ def test_gain_schedule():
             gd = gs.at(dd.v, dd.mu)
             w = np.array([0.5, 2.0, 7.0])
             assert np.allclose(gd.R_r_tf()(1j * w), dd.R_r_tf()(1j * w), rtol=1e-9)
-    mid = gs.gains(90 / 3.6, 0.8)
+    mid = gs.gains(kmh_to_mps(90), 0.8)
     avg = np.mean([[d.kp for d in row] for row in gs.designs])
     assert mid["kp"] == pytest.approx(avg)
-    d = gs.at(90 / 3.6, 0.8)
+    d = gs.at(kmh_to_mps(90), 0.8)
     assert isinstance(d, CPCDesign) and d.v_ref == d.v == pytest.approx(25.0)
     assert d.K_e(d.v) == pytest.approx(mid["K_e_ref"])
     assert d.T_min == pytest.approx(1.0 / d.f_bw)
     assert d.input_loop["stable"]
     assert json.dumps(design_summary_json(d), allow_nan=False)
-    assert "clamped" in gs.at(200 / 3.6, 0.8).notes[0]
+    assert "clamped" in gs.at(kmh_to_mps(200), 0.8).notes[0]
 
 
 # ------------------------------------------------------------------------------------ plots
@@ -423,7 +424,7 @@ def test_body_yaw_error_in_steady_cornering_is_minus_the_side_slip(kmh):
     zero at speed. At the low-frequency end of the band it is within 1 % of that."""
     from swerve.vehicle.params import cornering_stiffness
 
-    v = kmh / 3.6
+    v = kmh_to_mps(kmh)
     d = design_cpc(COMPACT_SEDAN, None, v, 0.9)
     veh = COMPACT_SEDAN
     _, Cr = cornering_stiffness(veh, 0.9)

@@ -35,3 +35,30 @@ def test_design_cpc_returns_the_kept_design_bit_identical(tmp_path, monkeypatch)
     monkeypatch.setattr(C, "_MEMORY", {})
     b = design_cpc(COMPACT_SEDAN, ActuatorParams(), 21.0, 0.7)
     assert b is not a and b.to_dict() == a.to_dict() and b.T_min == a.T_min
+
+
+def test_every_design_module_is_in_the_code_hash(tmp_path):
+    """The disk cache's key covers each design-step module: a change in any one invalidates it."""
+    from pathlib import Path
+
+    root = Path(C.__file__).resolve().parents[2]
+    hashed = set(C._code_files(root))
+    design = root / "control" / "design"
+    for name in ("yaw_loop", "preview", "lateral_loop", "cpc_design", "inputs", "loops",
+                 "frequency", "specs", "sensitivity"):
+        assert design / f"{name}.py" in hashed
+    assert set(design.glob("*.py")) <= hashed and root / "units.py" in hashed
+    fake = tmp_path / "swerve"
+    for f in hashed:
+        dst = fake / f.relative_to(root)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        dst.write_bytes(f.read_bytes())
+    d0 = C.code_digest(fake)
+    assert d0 == C.code_digest(root)
+    for name in ("yaw_loop", "preview", "lateral_loop", "cpc_design"):
+        f = fake / "control" / "design" / f"{name}.py"
+        text = f.read_bytes()
+        f.write_bytes(text + b"\n# changed\n")
+        assert C.code_digest(fake) != d0, name
+        f.write_bytes(text)
+    assert C.code_digest(fake) == d0

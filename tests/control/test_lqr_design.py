@@ -17,6 +17,7 @@ from swerve.control.design.lqr import (
 )
 from swerve.control.design.tracking import stiffness_variants
 from swerve.control.trackers import DEFAULT_TRACKER, tracker, tracker_design
+from swerve.units import kmh_to_mps
 from swerve.vehicle import COMPACT_SEDAN, ActuatorParams, make_plant
 
 
@@ -80,10 +81,10 @@ def test_gains_are_scheduled_over_speed():
 
 
 def _straight():
-    from swerve.road import Path
+    from swerve.road import ReferencePath
 
     x = np.linspace(0.0, 400.0, 801)
-    return Path.from_waypoints(x, np.zeros_like(x), ds=0.5)
+    return ReferencePath.from_waypoints(x, np.zeros_like(x), ds=0.5)
 
 
 @pytest.mark.parametrize("v", [5.0, 25.0, 40.0])
@@ -124,7 +125,7 @@ def test_swerve_design_states_the_tracker():
     assert res.exit_code == 0, res.output
     doc = json.loads(res.output)
     tr = doc["tracker"]
-    d = _lqr(90 / 3.6)
+    d = _lqr(kmh_to_mps(90))
     assert tr["name"] == "lqr-preview" and tr["T_min_s"] == pytest.approx(d.T_min)
     assert tr["rho_rate_max_1pms"] > 0.0 and "robust_stiffness_at_design_speed" in tr
     cpc = json.loads(CliRunner().invoke(app, ["design", "--json"]).output)["tracker"]

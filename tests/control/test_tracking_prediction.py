@@ -8,9 +8,10 @@ peak error within 10 %; the cases are single swerves that stay within the steeri
 import pytest
 
 from swerve.control.design.tracking import TrackingPredictor
+from swerve.experiments.run import case_from_scenario, run_case
 from swerve.planning import Avoid
-from swerve.scenarios.run import case_from_scenario, run_case
 from swerve.scenarios.schema import Scenario
+from swerve.units import G
 
 
 def _swerve(kmh: float, gap: float, mu: float, controller: str = "cpc"):
@@ -34,7 +35,7 @@ def test_linear_range_prediction_is_the_executed_error(kmh, gap, mu):
     path = ev.verdict.path
     p = TrackingPredictor(run.tracker_design, ev.ego.v)
     ts, _ = p.linear_error(path)
-    u = ev.ego.v ** 2 * max(abs(float(r)) for r in path.rho(ts)) / (mu * 9.81)
+    u = ev.ego.v ** 2 * max(abs(float(r)) for r in path.rho(ts)) / (mu * G)
     assert u <= 0.35 and s["steer_limited_s"] == 0.0 and s["outcome"] == "avoided"
     assert s["predicted_tracking_error_m"] == pytest.approx(p.peak_error(path))
     assert s["predicted_tracking_error_m"] == pytest.approx(s["max_tracking_error_m"], rel=0.10)
@@ -94,7 +95,7 @@ def test_footprint_prediction_is_the_executed_footprint_excursion(kmh, gap, mu):
     path = ev.verdict.path
     p = TrackingPredictor(run.tracker_design, ev.ego.v)
     ts, _ = p.linear_error(path)
-    u = ev.ego.v ** 2 * max(abs(float(r)) for r in path.rho(ts)) / (mu * 9.81)
+    u = ev.ego.v ** 2 * max(abs(float(r)) for r in path.rho(ts)) / (mu * G)
     assert u <= 0.35 and run.summary["steer_limited_s"] == 0.0
     a = run.sim.arrays
     executed = float(np.max(bumper_excursion(a["e_cg"], a["dpsi"], run.design.vehicle)))
@@ -127,7 +128,7 @@ def test_prediction_is_the_executed_error_on_random_manoeuvres(controller, seed)
     d = tracker_design(controller, design_cpc(COMPACT_SEDAN, act, v, mu))
     u = rng.uniform(0.05, 0.15)
     man = solve_maneuver(v, rng.uniform(1.0, 1.2) * d.T_min, rng.uniform(1.0, 3.5),
-                         u * mu * 9.81 / v**2)
+                         u * mu * G / v**2)
     assert man is not None
     pred = TrackingPredictor(d, v)
     # the prediction from rest at the start of the lead-in, as the car flies it (the LQ

@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from swerve.bench.plan import random_scenario
 from swerve.planning import (
     Avoid,
     Brake,
@@ -17,7 +18,6 @@ from swerve.planning import (
     solve_maneuver,
 )
 from swerve.planning import kernels as kn
-from swerve.planning.bench import random_scenario
 from swerve.planning.planner import obstacle_rows
 
 G = 9.81

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from planning_helpers import path_end_state, rho_numeric_integral, sample_times
 
 from swerve.errors import PlanningError
 from swerve.planning import kernels as kn
@@ -95,10 +94,10 @@ def test_t5_sign_misprint_is_corrected():
     assert m.rho(t5) == pytest.approx(-m.rho2)
 
 
-def test_analytic_psi_and_y_match_numerical_integration():
+def test_analytic_psi_and_y_match_numerical_integration(plan_oracles):
     for kw in (dict(), dict(psi0=0.02, rho0=0.004, y0=0.3), dict(kappa=0.004, rho0=0.004)):
         m = solve_maneuver(25.0, 1.4, 3.0, 0.0133, t0=0.2, **kw)
-        ts, psi, y = rho_numeric_integral(m.path, m.t_finish + 0.5)
+        ts, psi, y = plan_oracles.rho_numeric_integral(m.path, m.t_finish + 0.5)
         assert np.max(np.abs(psi - m.psi(ts))) < 1e-8
         assert np.max(np.abs(y - m.y(ts))) < 1e-7
 
@@ -137,7 +136,7 @@ finite = dict(allow_nan=False, allow_infinity=False)
        psi0=st.floats(-0.05, 0.05, **finite), f0=st.floats(-0.5, 0.5, **finite),
        fk=st.floats(-0.5, 0.5, **finite), y0=st.floats(-0.5, 0.5, **finite),
        t0=st.floats(0.0, 0.3, **finite))
-def test_end_conditions_limits_and_case_order(v, mu, T, y, psi0, f0, fk, y0, t0):
+def test_end_conditions_limits_and_case_order(plan_oracles, v, mu, T, y, psi0, f0, fk, y0, t0):
     """psi_end = 0, y_end = y_lim to 1e-9, |rho| <= rho_max; orders 3-2-1 and 1-2-3 agree."""
     rho_max = 0.94 * mu * G / v**2
     kappa = fk * rho_max
@@ -151,11 +150,11 @@ def test_end_conditions_limits_and_case_order(v, mu, T, y, psi0, f0, fk, y0, t0)
     assert (m.case, m.T12, m.T22) == (p.case, pytest.approx(p.T12, abs=1e-12),
                                       pytest.approx(p.T22, abs=1e-12))
     assert m.rho1 == pytest.approx(p.rho1, rel=1e-9, abs=1e-15)
-    ye, pe, re = path_end_state(m.path)
+    ye, pe, re = plan_oracles.path_end_state(m.path)
     assert abs(ye - y) <= 1e-9
     assert abs(pe) <= 1e-9
     assert re == pytest.approx(kappa, abs=1e-15)
     assert m.T12 >= 0.0 and m.T22 >= 0.0 and m.t_end >= T
-    ts = sample_times(m.path, t0)
+    ts = plan_oracles.sample_times(m.path, t0)
     assert np.max(np.abs(m.rho(ts))) <= rho_max * (1 + 1e-9)
     assert m.rho_peak <= rho_max * (1 + 1e-9)

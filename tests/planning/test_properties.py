@@ -9,7 +9,6 @@ independent check samples every 5 ms, which can only over-estimate the clearance
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from planning_helpers import path_end_state, sample_times
 
 from swerve.planning import (
     Avoid,
@@ -68,14 +67,14 @@ def scenarios(draw, static_only=False):
     return ego, road, obs, cfg
 
 
-def check_avoid(v: Avoid, ego, road, obs, cfg):
+def check_avoid(v: Avoid, ego, road, obs, cfg, oracles):
     m = v.maneuver
     path = m.path
-    y_e, psi_e, rho_e = path_end_state(path)
+    y_e, psi_e, rho_e = oracles.path_end_state(path)
     assert abs(psi_e) <= 1e-9
     assert abs(y_e - m.y_lim) <= 1e-9
     assert m.T_c >= cfg.T_min
-    ts = sample_times(path, m.t0)
+    ts = oracles.sample_times(path, m.t0)
     assert np.max(np.abs(path.rho(ts))) <= max(m.rho_max, abs(ego.rho)) * (1 + 1e-9) + 1e-15
     # inside the road limits (centre line, footprint width) from the manoeuvre start on
     y0 = path.y(m.t0)
@@ -103,12 +102,12 @@ def extreme_passes(m, ego, road, obs, cfg) -> bool:
 
 @settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios())
-def test_every_plan_is_valid(sc):
+def test_every_plan_is_valid(plan_oracles, sc):
     ego, road, obs, cfg = sc
     v = plan(ego, road, obs, cfg)
     assert isinstance(v, Avoid | Brake | NoThreat)
     if isinstance(v, Avoid):
-        check_avoid(v, ego, road, obs, cfg)
+        check_avoid(v, ego, road, obs, cfg, plan_oracles)
         assert v.critical is not None
     elif isinstance(v, Brake):
         assert v.impact_speed_mps >= 0.0

@@ -41,12 +41,12 @@ def test_the_predicted_steering_rate_is_the_closed_loops(d50):
     the CPC on the nonlinear plant: the peak road-wheel rate is the prediction's, to the 5 %
     the left-out lateral loop may add (measured 1.6 %)."""
     from swerve.control.cpc import CurvaturePreviewController
-    from swerve.road import Path
+    from swerve.road import ReferencePath
     from swerve.sim import simulate
     from swerve.vehicle import make_plant
 
     rate, s1 = 0.004, 60.0
-    path = Path.from_curvature([0.0, s1, s1 + V50, 400.0], [0.0, 0.0, rate, rate])
+    path = ReferencePath.from_curvature([0.0, s1, s1 + V50, 400.0], [0.0, 0.0, rate, rate])
     res = simulate(make_plant("single-track", COMPACT_SEDAN, mu=0.9),
                    CurvaturePreviewController.from_design(d50), path, duration=12.0, v0=V50)
     peak = float(max(abs(res.arrays["delta_rate"])))

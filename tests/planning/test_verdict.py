@@ -162,12 +162,25 @@ def test_policies():
 
 
 def test_every_verdict_carries_the_common_fields():
-    for o in ([], [Obstacle(s=30.0, y=0.0, length=4.5, width=1.8)],
-              [Obstacle(s=5.0, y=0.0, length=4.5, width=1.8)]):
+    # nothing, a car 30 m ahead (a swerve), 5 m ahead (too close to swerve: brake)
+    verdicts = {}
+    for gap, kind in ((None, NoThreat), (30.0, Avoid), (5.0, Brake)):
+        o = [] if gap is None else [Obstacle(s=gap, y=0.0, length=4.5, width=1.8)]
         v = plan(EGO, ROAD, o, CFG)
-        assert v.ttc_s > 0.0  # inf with nothing on the path
-        for f in ("last_point_to_brake_m", "last_point_to_steer_m"):
-            x = getattr(v, f)
-            assert x is None or x != x or x >= 0.0, (f, x)  # None / nan: no critical obstacle
-        assert len(v.areas) == len(o)
+        assert isinstance(v, kind), (gap, v)
         assert v.rho_max == pytest.approx(CFG.rho_max(EGO.v), rel=1e-12)
+        assert len(v.areas) == len(o) and all(a is not None and a.threat for a in v.areas)
+        if gap is None:  # nothing threatens: no time to collision, no last points
+            assert v.ttc_s == math.inf and v.critical is None
+            assert v.last_point_to_brake_m is None and v.last_point_to_steer_m is None
+        else:  # the static car, straight ahead at the current speed
+            assert v.ttc_s == pytest.approx(gap / EGO.v) and v.critical == 0
+            verdicts[gap] = v
+    near, far = verdicts[5.0], verdicts[30.0]
+    # both last points belong to the obstacle, not to its gap: the same for both verdicts
+    assert far.last_point_to_brake_m == pytest.approx(
+        CFG.brake.stopping_distance(EGO.v, CFG.mu * G), rel=1e-12)
+    assert near.last_point_to_brake_m == far.last_point_to_brake_m
+    assert near.last_point_to_steer_m == pytest.approx(far.last_point_to_steer_m, abs=0.02)
+    # the swerve clears at 30 m, not at 5 m; braking needs more than 30 m
+    assert 5.0 < far.last_point_to_steer_m <= 30.0 < far.last_point_to_brake_m

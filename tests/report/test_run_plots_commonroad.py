@@ -12,8 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swerve.bench.peer_run import PeerEvent
+from swerve.bench.peers.base import PeerPlan
+from swerve.experiments.run import run_case
 from swerve.planning import Avoid, Brake
-from swerve.planning.peers.base import PeerPlan
 from swerve.report.run_plots import (
     commonroad_obstacle_outlines,
     lanelet_boundaries,
@@ -23,8 +25,6 @@ from swerve.report.run_plots import (
     to_road,
 )
 from swerve.scenarios.builtin import builtin_file, load_case
-from swerve.scenarios.peer_run import PeerEvent
-from swerve.scenarios.run import run_case
 
 FILES = Path(str(resources.files("swerve.scenarios") / "commonroad_files"))
 FIGURES = ("top_view.png", "map_view.png", "yaw_rate.png", "curvature.png",

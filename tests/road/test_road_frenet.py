@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swerve.errors import ParameterError
-from swerve.road import Path, wide_bend
+from swerve.road import ReferencePath, wide_bend
 
 BEND = wide_bend()
 
@@ -39,7 +39,7 @@ def test_from_frenet_formula_and_shapes():
 @pytest.mark.parametrize("d", [-5.0, 2.0, 10.0])
 def test_offset_of_circle_is_circle(d):
     radius = 40.0
-    p = Path.from_curvature([0.0, 2 * math.pi * radius], [1 / radius, 1 / radius])
+    p = ReferencePath.from_curvature([0.0, 2 * math.pi * radius], [1 / radius, 1 / radius])
     o = p.offset(d)
     assert np.max(np.abs(np.hypot(o.x, o.y - radius) - (radius - d))) < 1e-6
     assert o.length == pytest.approx(2 * math.pi * (radius - d), abs=1e-6)
@@ -57,7 +57,7 @@ def test_offset_of_bend_is_parallel():
 
 
 def test_offset_beyond_radius_raises():
-    p = Path.from_curvature([0.0, 50.0], [0.1, 0.1])
+    p = ReferencePath.from_curvature([0.0, 50.0], [0.1, 0.1])
     with pytest.raises(ParameterError, match="offset d"):
         p.offset(10.0)
     assert p.offset(-10.0).kappa[0] == pytest.approx(0.1 / 2.0)

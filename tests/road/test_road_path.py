@@ -1,4 +1,4 @@
-"""Path construction, validation, sampling accuracy and end extension."""
+"""ReferencePath construction, validation, sampling accuracy and end extension."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 from scipy.special import fresnel
 
 from swerve.errors import ParameterError
-from swerve.road import Path
+from swerve.road import ReferencePath
 
 
 def clothoid_truth(c: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -19,7 +19,7 @@ def clothoid_truth(c: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
 
 @pytest.mark.parametrize("radius", [5.0, 70.8, 1000.0])
 def test_circle_from_curvature_closes(radius):
-    p = Path.from_curvature([0.0, 2 * math.pi * radius], [1 / radius, 1 / radius])
+    p = ReferencePath.from_curvature([0.0, 2 * math.pi * radius], [1 / radius, 1 / radius])
     assert abs(p.x[-1] - p.x[0]) < 1e-6 and abs(p.y[-1] - p.y[0]) < 1e-6
     assert p.psi[-1] == pytest.approx(2 * math.pi, abs=1e-12)
     r = np.hypot(p.x, p.y - radius)
@@ -28,7 +28,7 @@ def test_circle_from_curvature_closes(radius):
 
 def test_clothoid_500m_matches_fresnel():
     length, k_end = 500.0, 1 / 50.0
-    p = Path.from_curvature([0.0, length], [0.0, k_end])
+    p = ReferencePath.from_curvature([0.0, length], [0.0, k_end])
     xt, yt, pt = clothoid_truth(k_end / length, p.s)
     assert np.max(np.hypot(p.x - xt, p.y - yt)) < 1e-6
     assert np.max(np.abs(p.psi - pt)) < 1e-12
@@ -42,8 +42,8 @@ def test_clothoid_500m_matches_fresnel():
 
 
 def test_piecewise_knots_and_curvature_step():
-    p = Path.from_curvature([0.0, 10.0, 10.0, 30.0], [0.0, 0.0, 0.05, 0.05], x0=1.0, y0=2.0,
-                            psi0=0.3)
+    p = ReferencePath.from_curvature([0.0, 10.0, 10.0, 30.0], [0.0, 0.0, 0.05, 0.05], x0=1.0,
+                                     y0=2.0, psi0=0.3)
     assert (p.x[0], p.y[0], p.psi[0]) == (1.0, 2.0, 0.3)
     assert p.length == pytest.approx(30.0, abs=1e-12)
     assert p.psi[-1] == pytest.approx(0.3 + 0.05 * 20.0, abs=1e-12)
@@ -51,7 +51,7 @@ def test_piecewise_knots_and_curvature_step():
 
 
 def test_samples_uniform_contiguous_readonly():
-    p = Path.from_curvature([0.0, 123.4], [0.0, 0.01], ds=0.1)
+    p = ReferencePath.from_curvature([0.0, 123.4], [0.0, 0.01], ds=0.1)
     assert np.allclose(np.diff(p.s), p.ds, rtol=0, atol=1e-12)
     assert 0.09 < p.ds <= 0.1
     for a in (p.s, p.x, p.y, p.psi, p.kappa):
@@ -65,18 +65,18 @@ def test_samples_uniform_contiguous_readonly():
 
 
 def test_straight():
-    p = Path.straight(50.0, x0=1.0, y0=-2.0, psi0=math.pi / 4)
+    p = ReferencePath.straight(50.0, x0=1.0, y0=-2.0, psi0=math.pi / 4)
     assert p.length == pytest.approx(50.0)
     x, y, psi = p.pose_at(50.0)
     assert (x, y) == pytest.approx((1 + 50 / math.sqrt(2), -2 + 50 / math.sqrt(2)))
     assert np.all(p.kappa == 0.0)
     with pytest.raises(ParameterError, match="length"):
-        Path.straight(0.0)
+        ReferencePath.straight(0.0)
 
 
 def test_beyond_the_ends_is_a_straight_extension_with_zero_curvature():
     radius = 40.0
-    p = Path.from_curvature([0.0, math.pi * radius], [1 / radius, 1 / radius])
+    p = ReferencePath.from_curvature([0.0, math.pi * radius], [1 / radius, 1 / radius])
     end = p.pose_at(p.length)
     assert p.curvature_at(p.length) == pytest.approx(1 / radius)
     assert p.curvature_at(0.0) == pytest.approx(1 / radius)
@@ -92,18 +92,18 @@ def test_beyond_the_ends_is_a_straight_extension_with_zero_curvature():
 
 def test_waypoints_circle_and_line():
     th = np.linspace(0.0, math.pi, 60)
-    p = Path.from_waypoints(30 * np.sin(th), 30 - 30 * np.cos(th))
+    p = ReferencePath.from_waypoints(30 * np.sin(th), 30 - 30 * np.cos(th))
     assert p.length == pytest.approx(30 * math.pi, rel=1e-5)
     assert np.max(np.abs(p.kappa - 1 / 30)) < 3e-4
     assert np.max(np.abs(np.hypot(p.x, p.y - 30) - 30)) < 1e-4
-    line = Path.from_waypoints([0.0, 10.0], [0.0, 5.0])
+    line = ReferencePath.from_waypoints([0.0, 10.0], [0.0, 5.0])
     assert line.length == pytest.approx(math.hypot(10, 5), rel=1e-12)
     assert np.max(np.abs(line.kappa)) < 1e-12
     assert np.max(np.abs(line.psi - math.atan2(5, 10))) < 1e-12
 
 
 def test_waypoints_duplicates_removed():
-    p = Path.from_waypoints([0.0, 0.0, 5.0, 5.0, 10.0], [0.0, 0.0, 0.0, 0.0, 0.0])
+    p = ReferencePath.from_waypoints([0.0, 0.0, 5.0, 5.0, 10.0], [0.0, 0.0, 0.0, 0.0, 0.0])
     assert p.length == pytest.approx(10.0, rel=1e-12)
     assert np.max(np.abs(p.y)) < 1e-12
 
@@ -111,28 +111,28 @@ def test_waypoints_duplicates_removed():
 @pytest.mark.parametrize("x, y", [([], []), ([1.0], [2.0]), ([3.0, 3.0], [1.0, 1.0])])
 def test_waypoints_need_two_points(x, y):
     with pytest.raises(ParameterError, match="waypoints.*>= 2"):
-        Path.from_waypoints(x, y)
+        ReferencePath.from_waypoints(x, y)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
 def test_waypoints_reject_nan(bad):
     with pytest.raises(ParameterError, match="waypoints"):
-        Path.from_waypoints([0.0, 1.0, 2.0], [0.0, bad, 0.0])
+        ReferencePath.from_waypoints([0.0, 1.0, 2.0], [0.0, bad, 0.0])
 
 
 def test_constructor_validation_names_the_field():
     s = np.arange(5) * 0.1
     with pytest.raises(ParameterError, match="path.x"):
-        Path(s, np.zeros(4), np.zeros(5), np.zeros(5), np.zeros(5))
+        ReferencePath(s, np.zeros(4), np.zeros(5), np.zeros(5), np.zeros(5))
     with pytest.raises(ParameterError, match="uniform"):
-        Path([0.0, 0.1, 0.3], np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
+        ReferencePath([0.0, 0.1, 0.3], np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
     with pytest.raises(ParameterError, match="increasing"):
-        Path([0.0, 0.0, 0.1], np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
+        ReferencePath([0.0, 0.0, 0.1], np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
     with pytest.raises(ParameterError, match="path.kappa"):
-        Path(s, s, s, s, [0, 0, math.nan, 0, 0])
+        ReferencePath(s, s, s, s, [0, 0, math.nan, 0, 0])
     with pytest.raises(ParameterError, match="s_knots"):
-        Path.from_curvature([0.0, 0.0], [0.0, 1.0])
+        ReferencePath.from_curvature([0.0, 0.0], [0.0, 1.0])
     with pytest.raises(ParameterError, match="kappa_knots"):
-        Path.from_curvature([0.0, 1.0], [0.0])
+        ReferencePath.from_curvature([0.0, 1.0], [0.0])
     with pytest.raises(ParameterError, match="path.ds"):
-        Path.from_curvature([0.0, 1.0], [0.0, 0.0], ds=0.0)
+        ReferencePath.from_curvature([0.0, 1.0], [0.0, 0.0], ds=0.0)

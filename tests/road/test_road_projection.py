@@ -10,7 +10,7 @@ from numba import njit
 from scipy.special import fresnel
 
 from swerve.errors import ParameterError
-from swerve.road import Path, dlc, interp_uniform, project_index, wide_bend
+from swerve.road import ReferencePath, dlc, interp_uniform, project_index, wide_bend
 from swerve.road.kernels import pose_uniform
 
 
@@ -23,8 +23,8 @@ def clothoid_truth(c: float, s: float) -> tuple[float, float, float]:
 ANGLE = 1.5 * math.pi  # a 3/4 circle: every interior angle has a unique closest point
 
 
-def arc(radius: float) -> Path:
-    return Path.from_curvature([0.0, ANGLE * radius], [1 / radius, 1 / radius])
+def arc(radius: float) -> ReferencePath:
+    return ReferencePath.from_curvature([0.0, ANGLE * radius], [1 / radius, 1 / radius])
 
 
 @settings(max_examples=300, deadline=None)
@@ -33,7 +33,7 @@ def arc(radius: float) -> Path:
 def test_projection_exact_on_circles(radius, theta, frac, sign):
     p = arc(radius)
     if sign < 0:  # a clockwise circle, centre at (0, -R)
-        p = Path(p.s, p.x, -p.y, -p.psi, -p.kappa)
+        p = ReferencePath(p.s, p.x, -p.y, -p.psi, -p.kappa)
     r = frac * radius
     px, py = r * math.sin(theta), sign * (radius - r * math.cos(theta))
     pr = p.project(px, py)
@@ -59,14 +59,14 @@ def test_projection_on_clothoid(s, e):
 _CACHE: dict = {}
 
 
-def _clothoid(length: float, k_end: float) -> Path:
+def _clothoid(length: float, k_end: float) -> ReferencePath:
     key = (length, k_end)
     if key not in _CACHE:
-        _CACHE[key] = Path.from_curvature([0.0, length], [0.0, k_end])
+        _CACHE[key] = ReferencePath.from_curvature([0.0, length], [0.0, k_end])
     return _CACHE[key]
 
 
-def _dlc90() -> Path:
+def _dlc90() -> ReferencePath:
     if "dlc" not in _CACHE:
         _CACHE["dlc"] = dlc(90.0)
     return _CACHE["dlc"]
@@ -126,6 +126,6 @@ def test_bad_s_guess_raises():
     p = arc(10.0)
     with pytest.raises(ParameterError, match="s_guess"):
         p.project(1.0, 1.0, s_guess=math.nan)
-    line = Path.straight(100.0)
+    line = ReferencePath.straight(100.0)
     assert line.project(30.0, 1.0, s_guess=1e9) == pytest.approx((30.0, 1.0, 0.0, 0.0))
     assert line.project(30.0, 1.0, s_guess=-1e9) == pytest.approx((30.0, 1.0, 0.0, 0.0))

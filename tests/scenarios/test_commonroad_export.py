@@ -30,11 +30,12 @@ from commonroad.scenario.scenario import Scenario as CRScenario  # noqa: E402
 from commonroad.scenario.state import CustomState, InitialState  # noqa: E402
 from commonroad.scenario.trajectory import Trajectory  # noqa: E402
 
+from swerve.bench.peers.base import CommonRoadCase  # noqa: E402
 from swerve.errors import ParameterError  # noqa: E402
+from swerve.experiments.run import run_scenario  # noqa: E402
 from swerve.geometry import rectangle_corners  # noqa: E402
 from swerve.planning import RoadLimits  # noqa: E402
-from swerve.planning.peers.base import CommonRoadCase  # noqa: E402
-from swerve.road import Path  # noqa: E402
+from swerve.road import ReferencePath  # noqa: E402
 from swerve.scenarios.builtin import builtin_file, load  # noqa: E402
 from swerve.scenarios.commonroad_build import (  # noqa: E402
     EDGE_TOL,
@@ -57,7 +58,6 @@ from swerve.scenarios.commonroad_export import (  # noqa: E402
     ego_motion,
     write_commonroad,
 )
-from swerve.scenarios.run import run_scenario  # noqa: E402
 from swerve.scenarios.schema import Scenario  # noqa: E402
 
 pytestmark = pytest.mark.commonroad
@@ -87,8 +87,9 @@ def _cr_file(name: str):
 
 
 @pytest.fixture(scope="module")
-def builtin_runs():
-    return {name: run_scenario(load(name)) for name in BUILTINS}
+def builtin_runs(scenario1_run):
+    return {name: scenario1_run if name == "paper-scenario-1" else run_scenario(load(name))
+            for name in BUILTINS}
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +115,7 @@ def test_lane_edges_split_the_road_around_the_ego_lane():
 
 def test_lanelet_network_follows_a_curved_road():
     k = 0.02  # R = 50 m, both edges sampled to EDGE_TOL
-    road = Path.from_curvature([0.0, 150.0], [k, k], x0=3.0, y0=-2.0, psi0=0.3)
+    road = ReferencePath.from_curvature([0.0, 150.0], [k, k], x0=3.0, y0=-2.0, psi0=0.3)
     net = lanelet_network_for_road(road, 5.25, -1.75)
     ego, left_lane = net.find_lanelet_by_id(1), net.find_lanelet_by_id(2)
     assert ego.adj_left == 2 and left_lane.adj_right == 1 and ego.adj_right is None
@@ -327,9 +328,9 @@ def test_static_obstacle_is_static(builtin_runs):
 
 
 # ------------------------------------------------------------- CommonRoad scenario files
-def _lane_path(sc, lanelet_id: int) -> Path:
+def _lane_path(sc, lanelet_id: int) -> ReferencePath:
     lan = sc.lanelet_network.find_lanelet_by_id(lanelet_id)
-    return Path.from_waypoints(lan.center_vertices[:, 0], lan.center_vertices[:, 1])
+    return ReferencePath.from_waypoints(lan.center_vertices[:, 0], lan.center_vertices[:, 1])
 
 
 def test_zam_over_straight_through_the_obstacle_collides():
@@ -462,7 +463,7 @@ def test_ego_motion_rejects_bad_input():
 ])
 def test_imported_runs_oracles_agree_with_swerve(name, options, tmp_path):
     imp = pytest.importorskip("swerve.scenarios.commonroad_import")
-    from swerve.scenarios.run import run_case
+    from swerve.experiments.run import run_case
 
     path = resources.files("swerve.scenarios") / "commonroad_files" / f"{name}.xml"
     run = run_case(imp.load_commonroad(str(path), **options))

@@ -17,6 +17,7 @@ from typer.testing import CliRunner
 from swerve.cli import app
 from swerve.control.design import design_cpc
 from swerve.errors import ScenarioError
+from swerve.experiments.run import run_case
 from swerve.scenarios.builtin import load_case
 from swerve.scenarios.commonroad_import import (
     REPLAN_SPEED_TOL,
@@ -26,7 +27,6 @@ from swerve.scenarios.commonroad_import import (
     load_commonroad,
     read_commonroad,
 )
-from swerve.scenarios.run import run_case
 from swerve.vehicle import COMPACT_SEDAN, ActuatorParams
 
 runner = CliRunner()

@@ -4,7 +4,7 @@ lane at the plan's final offset, whose curvature is kappa / (1 - kappa y))."""
 import numpy as np
 import pytest
 
-from swerve.scenarios.run import run_scenario
+from swerve.experiments.run import run_scenario
 from swerve.scenarios.schema import Scenario
 
 

@@ -5,7 +5,7 @@ import functools
 
 import pytest
 
-from swerve.scenarios.run import case_from_scenario, run_case
+from swerve.experiments.run import case_from_scenario, run_case
 from swerve.scenarios.schema import Scenario
 
 
@@ -52,7 +52,7 @@ def test_cpc_ff_plans_without_the_cpc_model():
 
 
 def test_a_slide_is_a_warning():
-    from swerve.scenarios.run import SLIP_LOST_DEG, _slip_warning
+    from swerve.sim.judge import SLIP_LOST_DEG, _slip_warning
 
     assert _slip_warning(0.5 * SLIP_LOST_DEG) == []
     (w,) = _slip_warning(28.5)

@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from swerve.scenarios.run import case_from_scenario, run_case
+from swerve.experiments.run import case_from_scenario, run_case
 from swerve.scenarios.schema import Scenario
 
 

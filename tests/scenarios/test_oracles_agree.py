@@ -16,9 +16,9 @@ from typer.testing import CliRunner
 pytest.importorskip("commonroad_dc")
 
 from swerve.cli import app  # noqa: E402
+from swerve.experiments.run import run_case  # noqa: E402
 from swerve.scenarios import commonroad_export as cx  # noqa: E402
 from swerve.scenarios.commonroad_import import UnsupportedScenario, load_commonroad  # noqa: E402
-from swerve.scenarios.run import run_case  # noqa: E402
 
 runner = CliRunner()
 SHIPPED = Path(__file__).parents[2] / "src" / "swerve" / "scenarios" / "commonroad_files"

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swerve.scenarios.run import ROAD_BACK, case_from_scenario, run_case
+from swerve.experiments.run import ROAD_BACK, case_from_scenario, run_case
 from swerve.scenarios.schema import Scenario, ScenarioError
 
 SEGMENTS = [{"length_m": 30.0, "curvature_1pm": 0.0}, {"length_m": 200.0, "curvature_1pm": 0.004},

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from swerve.cli import app
-from swerve.scenarios.run import case_from_scenario, run_case
+from swerve.experiments.run import case_from_scenario, run_case
 from swerve.scenarios.schema import Scenario
 
 runner = CliRunner()
@@ -113,7 +113,7 @@ def test_obstacle_that_leaves_the_map_mid_run():
 
 
 def test_obstacles_csv_lists_only_times_an_obstacle_exists(tmp_path):
-    from swerve.scenarios.output import write_data
+    from swerve.report.output import write_data
 
     sc = _scenario([{"x_m": 40.0, "y_m": LANE}], speed=50.0, duration=2.0)
     case = case_from_scenario(sc)

@@ -3,7 +3,7 @@ is a stop, on the built-in plant and on the CommonRoad MB car."""
 
 import pytest
 
-from swerve.scenarios.run import case_from_scenario, make_plant, run_case
+from swerve.experiments.run import case_from_scenario, make_plant, run_case
 from swerve.scenarios.schema import Scenario
 from swerve.sim.braking import braking_deceleration, measured_stop_distance, model_stop_distance
 from swerve.vehicle import ActuatorParams, get_preset

@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 from swerve.cli import app
 from swerve.control.design import design_cpc
-from swerve.scenarios.run import case_from_scenario, run_case
+from swerve.experiments.run import case_from_scenario, run_case
 from swerve.scenarios.schema import Scenario
 from swerve.sim.ceiling import U_MAX, U_TOL, trial, validated_ceiling
 from swerve.vehicle import COMPACT_SEDAN, ActuatorParams

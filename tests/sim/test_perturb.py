@@ -4,10 +4,10 @@ import pytest
 
 from swerve.control.design import design_cpc
 from swerve.errors import ScenarioError
+from swerve.experiments.campaign import Campaign
+from swerve.experiments.run import run_case
 from swerve.report.campaign_plots import guarantees
 from swerve.scenarios.builtin import load_case
-from swerve.scenarios.campaign import Campaign
-from swerve.scenarios.run import run_case
 from swerve.sim.perturb import Perturbation
 from swerve.vehicle import COMPACT_SEDAN, ActuatorParams
 

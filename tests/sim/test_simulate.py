@@ -5,15 +5,15 @@ import pytest
 
 from swerve.control.simple import FeedforwardPD
 from swerve.errors import ParameterError
-from swerve.road import Path
+from swerve.road import ReferencePath
 from swerve.sim import SensorModel, simulate
+from swerve.units import G
 from swerve.vehicle import COMPACT_SEDAN, make_plant
-from swerve.vehicle.params import G
 
 
 def _gentle_curve():
     # straight 50 m, 60 m clothoid to R = 400 m, 200 m arc
-    return Path.from_curvature([0.0, 50.0, 110.0, 600.0], [0.0, 0.0, 1 / 400, 1 / 400])
+    return ReferencePath.from_curvature([0.0, 50.0, 110.0, 600.0], [0.0, 0.0, 1 / 400, 1 / 400])
 
 
 def test_tracks_a_gentle_curve_and_logs_everything(tmp_path):
@@ -34,7 +34,7 @@ def test_tracks_a_gentle_curve_and_logs_everything(tmp_path):
 
 
 def test_initial_offset_is_corrected():
-    path = Path.straight(400.0)
+    path = ReferencePath.straight(400.0)
     plant = make_plant("single-track", COMPACT_SEDAN, mu=1.0)
     res = simulate(plant, FeedforwardPD(COMPACT_SEDAN), path, duration=10.0, v0=20.0,
                    lateral_offset=0.5)
@@ -43,7 +43,7 @@ def test_initial_offset_is_corrected():
 
 
 def test_sensor_bias_enters_the_measurement_not_the_log():
-    path = Path.straight(300.0)
+    path = ReferencePath.straight(300.0)
     plant = make_plant("single-track", COMPACT_SEDAN)
     seen = []
 
@@ -57,7 +57,7 @@ def test_sensor_bias_enters_the_measurement_not_the_log():
 
 
 def test_braking_run_stops_at_standstill():
-    path = Path.straight(300.0)
+    path = ReferencePath.straight(300.0)
     plant = make_plant("single-track", COMPACT_SEDAN, mu=0.9)
     res = simulate(plant, FeedforwardPD(COMPACT_SEDAN), path, duration=10.0, v0=25.0,
                    decel=lambda t: 100.0)
@@ -68,7 +68,7 @@ def test_braking_run_stops_at_standstill():
 
 
 def test_bad_rates_are_rejected():
-    path = Path.straight(100.0)
+    path = ReferencePath.straight(100.0)
     plant = make_plant("single-track", COMPACT_SEDAN)
     with pytest.raises(ParameterError, match="dt_control"):
         simulate(plant, FeedforwardPD(COMPACT_SEDAN), path, 1.0, 20.0, dt_control=0.0105)
@@ -81,7 +81,7 @@ def test_bad_rates_are_rejected():
 def test_a_plant_leaving_its_range_ends_the_run_with_a_message():
     from swerve.errors import PlantError
 
-    path = Path.straight(300.0)
+    path = ReferencePath.straight(300.0)
     plant = make_plant("single-track", COMPACT_SEDAN)
     real = plant.advance
     calls = []

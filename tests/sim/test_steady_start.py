@@ -9,8 +9,8 @@ import pytest
 from swerve.control.design import design_cpc
 from swerve.control.discrete import DiscreteSS
 from swerve.control.trackers import tracker
-from swerve.road.path import Path
-from swerve.scenarios.run import SETTLE_S, make_plant
+from swerve.experiments.run import SETTLE_S, make_plant
+from swerve.road.path import ReferencePath
 from swerve.sim.simulate import lead_in_arc, simulate
 from swerve.vehicle import ActuatorParams, get_preset
 
@@ -24,7 +24,7 @@ def design():
 
 
 def _run(design, plant, kappa, settle, ctl="cpc", **kw):
-    path = Path.from_curvature([0.0, 600.0], [kappa, kappa])
+    path = ReferencePath.from_curvature([0.0, 600.0], [kappa, kappa])
     pl = make_plant(plant, VEH, ActuatorParams(), mu=0.9)
     return simulate(pl, tracker(ctl, design), path, 10.0, V, settle=settle,
                     stop_at_standstill=False, **kw).arrays
@@ -57,7 +57,7 @@ def test_settle_is_nothing_on_a_straight_start(design):
 
 
 def test_lead_in_arc_ends_tangent_at_the_path_start():
-    path = Path.from_curvature([0.0, 100.0], [0.01, 0.01], x0=3.0, y0=-2.0, psi0=0.4)
+    path = ReferencePath.from_curvature([0.0, 100.0], [0.01, 0.01], x0=3.0, y0=-2.0, psi0=0.4)
     arc = lead_in_arc(path, 150.0, 50.0)
     x, y, p = arc.pose_at(150.0)
     assert (x, y, p) == pytest.approx(path.pose_at(0.0), abs=1e-6)

@@ -2,25 +2,27 @@
 
 import pytest
 
+from swerve.experiments.run import case_from_scenario, run_case, run_scenario
 from swerve.scenarios.builtin import load
-from swerve.scenarios.run import case_from_scenario, run_case, run_scenario
 from swerve.scenarios.schema import Scenario
 from swerve.sim.supervisor import PlanningLog, Supervisor, planning_log
 
 
-def test_the_supervisor_does_not_import_the_scenarios_layer():
-    """swerve.sim sits below swerve.scenarios: the supervisor reads a Case, never imports one
-    (only for type checking)."""
+def test_the_supervisor_lives_in_the_closed_loop_floor():
+    """The planning layer of a run is swerve.sim's: it reads the case (the floor below) and
+    imports nothing from the experiments, the reports or the benchmarks above it (the whole
+    tree's floors: tests/test_architecture.py)."""
     import ast
     import inspect
 
     import swerve.sim.supervisor as mod
 
-    src = inspect.getsource(mod)
-    imported = {n.module for n in ast.walk(ast.parse(src))
+    imported = {n.module for n in ast.walk(ast.parse(inspect.getsource(mod)))
                 if isinstance(n, ast.ImportFrom) and n.module}
-    assert {m for m in imported if m.startswith("swerve.scenarios")} == {"swerve.scenarios.run"}
-    assert src.index("if TYPE_CHECKING:") < src.index("from swerve.scenarios.run import Case")
+    above = {m for m in imported
+             if m.split(".")[:2][-1] in ("experiments", "report", "bench", "cli")}
+    assert not above
+    assert "swerve.scenarios.case" in imported
     assert Supervisor.__module__ == "swerve.sim.supervisor"
 
 
@@ -49,9 +51,9 @@ def test_a_released_brake_is_in_the_log():
     assert run.summary["outcome"] == "braked"
 
 
-def test_a_peer_supervisor_gives_the_same_record():
+def test_a_peer_supervisor_gives_the_same_record(scenario1_run):
     """planning_log reads any supervisor with the documented attributes (a peer's)."""
-    run = run_scenario(load("paper-scenario-1"))
+    run = scenario1_run
 
     class Peer:
         events, latencies, braking, first = run.events, run.latencies_us, False, run.events[0]

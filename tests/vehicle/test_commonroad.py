@@ -6,6 +6,7 @@ import pytest
 vm = pytest.importorskip("vehiclemodels")
 
 from swerve.errors import ParameterError  # noqa: E402
+from swerve.units import G  # noqa: E402
 from swerve.vehicle import make_plant  # noqa: E402
 from swerve.vehicle import plant as P  # noqa: E402
 from swerve.vehicle.actuator import ActuatorParams  # noqa: E402
@@ -20,7 +21,7 @@ from swerve.vehicle.commonroad_presets import (  # noqa: E402
     commonroad_vehicle,
     load_parameter_set,
 )
-from swerve.vehicle.params import COMPACT_SEDAN, G, get_preset  # noqa: E402
+from swerve.vehicle.params import COMPACT_SEDAN, get_preset  # noqa: E402
 from swerve.vehicle.single_track_plant import SingleTrackPlant  # noqa: E402
 
 pytestmark = pytest.mark.commonroad
@@ -309,3 +310,5 @@ def test_std_ten_seconds_benchmark(bmw, benchmark):
 
     out = benchmark(ten_seconds)
     assert np.all(np.isfinite(out)) and out[3] > 20.0  # still driving, nothing blew up
+    # its speed is the compiled port's: one numba signature (no Python fallback, no recompile)
+    assert plant.backend == "numba" and len(plant._integrate.signatures) == 1

@@ -3,9 +3,10 @@ import numpy as np
 import pytest
 
 from swerve.errors import ParameterError
+from swerve.units import G
 from swerve.vehicle.actuator import ActuatorParams, DelayLine
 from swerve.vehicle.linear import error_model, single_track, yaw_rate_gain
-from swerve.vehicle.params import COMPACT_SEDAN, G
+from swerve.vehicle.params import COMPACT_SEDAN
 
 
 @pytest.mark.parametrize("v", [10.0, 25.0, 40.0])
@@ -57,7 +58,7 @@ def test_actuator_rejects_bad_values(bad):
 
     with pytest.raises(ParameterError, match="actuator."):
         ActuatorParams(**bad)
-    with pytest.raises(DesignError, match="actuator."):  # a design input too (issue 3)
+    with pytest.raises(DesignError, match="actuator."):  # a design input too
         ActuatorParams(**bad)
 
 

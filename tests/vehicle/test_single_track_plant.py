@@ -3,10 +3,11 @@ import numpy as np
 import pytest
 
 from swerve.errors import ParameterError
+from swerve.units import G
 from swerve.vehicle import plant as P
 from swerve.vehicle.actuator import ActuatorParams
 from swerve.vehicle.linear import single_track
-from swerve.vehicle.params import COMPACT_SEDAN, G
+from swerve.vehicle.params import COMPACT_SEDAN
 from swerve.vehicle.single_track_plant import SingleTrackPlant
 
 

@@ -87,8 +87,7 @@ case 2), re-planning (:class:`Replanner`). Not covered: obstacles that change ve
 (re-planning handles the change when it is tracked).
 """
 
-from swerve.planning.bench import bench_plan
-from swerve.planning.check import Clearance, independent_check
+from swerve.planning.check import PlannedClearance, independent_check
 from swerve.planning.maneuver import solve_maneuver
 from swerve.planning.planner import plan
 from swerve.planning.replan import Replanner
@@ -98,14 +97,14 @@ from swerve.planning.types import (
     Maneuver,
     Obstacle,
     ObstacleTrack,
-    Path,
+    PlannedPath,
     PlannerConfig,
     RoadLimits,
 )
 from swerve.planning.verdict import Avoid, Brake, NoThreat, Verdict
 
 __all__ = [
-    "Avoid", "Brake", "Clearance", "CollisionArea", "EgoState", "Maneuver", "NoThreat",
-    "Obstacle", "ObstacleTrack", "Path", "PlannerConfig", "Replanner", "RoadLimits", "Verdict",
-    "bench_plan", "independent_check", "plan", "solve_maneuver",
+    "Avoid", "Brake", "CollisionArea", "EgoState", "Maneuver", "NoThreat", "Obstacle",
+    "ObstacleTrack", "PlannedClearance", "PlannedPath", "PlannerConfig", "Replanner",
+    "RoadLimits", "Verdict", "independent_check", "plan", "solve_maneuver",
 ]

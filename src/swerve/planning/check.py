@@ -3,7 +3,7 @@
 It shares nothing with the collision-area code: the ego footprint (an oriented rectangle
 centred on the planned path, heading psi(t), front bumper at v t) and each road user's true
 footprint (an ``Obstacle``: its own heading, constant velocity; or the
-:class:`~swerve.obstacles.ObstacleTrack` of one ahead, alongside or behind, with velocity
+:class:`~swerve.planning.obstacles.ObstacleTrack` of one ahead, alongside or behind, with velocity
 changes, recorded motion and a time on the map) are sampled every ``dt`` and measured with
 ``shapely.distance``. The frame is the plan's: t from the planning instant, s from the ego
 front bumper at that instant.
@@ -19,11 +19,11 @@ import numpy as np
 import shapely
 
 from swerve.geometry import rectangle_corners
-from swerve.planning.types import EgoState, Maneuver, Obstacle, ObstacleTrack, Path
+from swerve.planning.types import EgoState, Maneuver, Obstacle, ObstacleTrack, PlannedPath
 
 
 @dataclass(frozen=True, slots=True)
-class Clearance:
+class PlannedClearance:
     """Smallest ego-obstacle distance over the horizon [m], whether they touched, and when."""
 
     min_distance: float
@@ -36,7 +36,7 @@ def _track(o) -> ObstacleTrack:
     return o if isinstance(o, ObstacleTrack) else ObstacleTrack.from_obstacle(o)
 
 
-def default_horizon(path: Path, ego: EgoState, obstacles) -> float:
+def default_horizon(path: PlannedPath, ego: EgoState, obstacles) -> float:
     """Until the ego rear has passed every slower obstacle, every faster one has passed the ego
     front (and the manoeuvre is over), + 1 s."""
     t_end = path.t_finish
@@ -54,20 +54,21 @@ def default_horizon(path: Path, ego: EgoState, obstacles) -> float:
     return min(t_end + 1.0, 60.0)
 
 
-def independent_check(subject: Path | Maneuver, ego: EgoState,
+def independent_check(subject: PlannedPath | Maneuver, ego: EgoState,
                       obstacles: Sequence[Obstacle | ObstacleTrack], dt: float = 0.01,
-                      t_end: float | None = None) -> Clearance:
+                      t_end: float | None = None) -> PlannedClearance:
     """Space-time check of a planned path (or an ``Avoid``) against the obstacles, shapely."""
     path = getattr(subject, "path", subject)
-    if not isinstance(path, Path):
-        raise TypeError(f"independent_check needs a Path, Maneuver or Avoid, got {subject!r}")
+    if not isinstance(path, PlannedPath):
+        raise TypeError(f"independent_check needs a PlannedPath, Maneuver or Avoid, "
+                        f"got {subject!r}")
     if t_end is None:
         t_end = default_horizon(path, ego, obstacles)
     ts = np.arange(0.0, t_end + 0.5 * dt, dt)
     ego_xy = rectangle_corners(path.v * ts - 0.5 * ego.length, path.y(ts), path.psi(ts), ego.length,
                     ego.width)
     ego_polys = shapely.polygons(ego_xy)
-    best = Clearance(math.inf, False, math.nan, None)
+    best = PlannedClearance(math.inf, False, math.nan, None)
     for j, o in enumerate(obstacles):
         tr = _track(o)
         s, y, yaw = tr.footprint(ts)
@@ -79,7 +80,7 @@ def independent_check(subject: Path | Maneuver, ego: EgoState,
         hit = hit & there
         i = int(np.argmin(d))
         if d[i] < best.min_distance:
-            best = Clearance(float(d[i]), bool(hit.any()), float(ts[i]), j)
+            best = PlannedClearance(float(d[i]), bool(hit.any()), float(ts[i]), j)
         elif hit.any() and not best.collision:
-            best = Clearance(best.min_distance, True, best.t_min, best.obstacle)
+            best = PlannedClearance(best.min_distance, True, best.t_min, best.obstacle)
     return best

@@ -6,7 +6,7 @@ import numpy as np
 
 from swerve.errors import PlanningError, check_range
 from swerve.planning import kernels as kn
-from swerve.planning.types import CollisionArea, EgoState, Maneuver, Obstacle, Path, _fast
+from swerve.planning.types import CollisionArea, EgoState, Maneuver, Obstacle, PlannedPath, _fast
 
 
 def _chk(name, value, lo=None, hi=None, **kw):
@@ -46,7 +46,7 @@ def solve_maneuver(v: float, T_c: float, y_lim: float, rho_max: float, *, y0: fl
         return None
     segs = kn.make_segments(pre * np.array([1, 1, sg, sg, sg, 1, sg, sg]), 1, t0, v, sg, T_c,
                             r1, r2, t12, t22)
-    path = Path(segs, v, kappa, s0, t0)
+    path = PlannedPath(segs, v, kappa, s0, t0)
     peak = max(abs(rs + kn_), abs(r1 + kn_), abs(-r2 + kn_), abs(kn_))
     return _fast(Maneuver, side=side, case=int(case), T_c=T_c, T12=t12, T22=t22, rho1=r1,
                  rho2=r2, rho0=rho0, y_lim=y_lim, t0=t0, s_start=s0 + v * t0,

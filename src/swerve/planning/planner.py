@@ -11,6 +11,7 @@ from swerve.errors import PlanningError
 from swerve.planning import kernels as kn
 from swerve.planning.types import EgoState, Obstacle, PlannerConfig, RoadLimits
 from swerve.planning.verdict import SIDES, Avoid, Brake, NoThreat, _Ctx
+from swerve.units import mps_to_kmh
 
 
 def check_inputs(ego, road, obstacles, config) -> None:
@@ -118,8 +119,8 @@ def decode(out, segs, ego, road, obstacles, config, pre, t0, obs) -> Avoid | Bra
         what = "a full stop" if o.v_x <= 0.0 else "slowing to the obstacle's speed"
         common["reason"] = f"brake-first: {what} avoids contact with y_safe"
     elif ego.v < kn.V_STEER_MIN:
-        common["reason"] = (f"ego speed {ego.v * 3.6:.3g} km/h is below the planner's "
-                            f"{kn.V_STEER_MIN * 3.6:g} km/h floor for a swerve: brake")
+        common["reason"] = (f"ego speed {mps_to_kmh(ego.v):.3g} km/h is below the planner's "
+                            f"{mps_to_kmh(kn.V_STEER_MIN):g} km/h floor for a swerve: brake")
     else:
         common["reason"] = "no collision-free manoeuvre on either side (Algorithm 1)"
     return _build(Brake, common)

@@ -25,7 +25,7 @@ from swerve.errors import PlanningError, check_range
 from swerve.planning import kernels as kn
 from swerve.planning.margin import TrackingModel, plan_with_margin
 from swerve.planning.planner import check_inputs, obstacle_rows, plan, plan_from
-from swerve.planning.types import EgoState, Obstacle, Path, PlannerConfig, RoadLimits
+from swerve.planning.types import EgoState, Obstacle, PlannedPath, PlannerConfig, RoadLimits
 from swerve.planning.verdict import Avoid, Brake, NoThreat
 
 
@@ -66,7 +66,7 @@ class Replanner:
         self.recheck_s = check_range("replanner.recheck_s", recheck_s, 0.0, 10.0, lo_open=True,
                                      unit="s", err=PlanningError)
         self.active: Avoid | Brake | NoThreat | None = None
-        self.reference: Path | None = None  # the last Avoid path (kept while braking)
+        self.reference: PlannedPath | None = None  # the last Avoid path (kept while braking)
         self.t_plan = math.nan
         self.n_plans = 0
         self.n_kept = 0  # re-plans avoided because the active reference was still clear

@@ -9,14 +9,19 @@ bounding box, measured along the road.
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from swerve.errors import PlanningError, check_range
-from swerve.obstacles import MAX_SIZE_M, ObstacleTrack, road_box  # noqa: F401 (re-export)
 from swerve.planning import kernels as kn
+from swerve.planning.obstacles import (  # noqa: F401 (re-export)
+    MAX_SIZE_M,
+    Obstacle,
+    ObstacleTrack,
+    road_box,
+)
+from swerve.units import mps_to_kmh
 from swerve.vehicle.actuator import BrakeParams
 from swerve.vehicle.params import COMPACT_SEDAN, VehicleParams
 
@@ -69,46 +74,6 @@ class EgoState:
 
 
 @dataclass(frozen=True, slots=True)
-class Obstacle:
-    """A tracked obstacle: gap s to its bbox rear, centre y, size, road-frame velocity, heading."""
-    # A tracked obstacle: gap s from the ego front bumper to its bbox rear, centre y, size,
-    # road-frame velocity (v_x along, v_y across), heading relative to the road, optional id.
-
-    s: float
-    y: float
-    length: float
-    width: float
-    v_x: float = 0.0
-    v_y: float = 0.0
-    heading: float = 0.0
-    id: Hashable | None = None
-    _row: tuple = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        _chk("obstacle.s", self.s, unit="m")
-        _chk("obstacle.y", self.y, unit="m")
-        _chk("obstacle.length", self.length, 0.0, MAX_SIZE_M, lo_open=True, unit="m")
-        _chk("obstacle.width", self.width, 0.0, MAX_SIZE_M, lo_open=True, unit="m")
-        _chk("obstacle.v_x", self.v_x, -100.0, 100.0, unit="m/s")
-        _chk("obstacle.v_y", self.v_y, -50.0, 50.0, unit="m/s")
-        _chk("obstacle.heading", self.heading, -math.pi, math.pi, unit="rad")
-        L, W = self.bbox
-        object.__setattr__(self, "_row", (float(self.s), L, W, float(self.y), float(self.v_x),
-                                          float(self.v_y)))
-
-    @property
-    def bbox(self) -> tuple[float, float]:
-        """(L, W) of the road-aligned bounding box: the heading folded in (section III-A)."""
-        L, W = road_box(self.length, self.width, self.heading)
-        return float(L), float(W)
-
-    def moved(self, t: float) -> Obstacle:
-        """The obstacle t later at constant velocity, gap measured from the ego's t=0 front."""
-        return Obstacle(self.s + self.v_x * t, self.y + self.v_y * t, self.length, self.width,
-                        self.v_x, self.v_y, self.heading, self.id)
-
-
-@dataclass(frozen=True, slots=True)
 class RoadLimits:
     """Lateral road limits (left > right) and the road curvature kappa (left +) where the ego
     car is; ``curvature_min`` / ``curvature_max``: the range of the road's curvature over the
@@ -145,6 +110,10 @@ class RoadLimits:
         return float(self._row[3]), float(self._row[4])
 
 
+CURVATURE_WINDOW_M = 10.0
+"""The road curvature the planner gets (at the ego car's station, and over a CommonRoad
+road's stretch for its range) is averaged over this [m]: a lanelet joint's kink is no
+curvature to plan on."""
 KAPPA_Y_MAX = 0.1
 """Largest |kappa| y over the road (curvature times the farthest limit from the reference
 line): the planner's road frame is a small-offset one (a lane at offset y curves
@@ -164,7 +133,8 @@ def road_frame_violation(k_lo: float, k_hi: float, left: float, right: float, v0
     k_abs = max(abs(k_lo), abs(k_hi))
     k_budget = accel_margin * mu * kn.G / (v0 * v0)
     if k_abs >= k_budget:
-        return (f"its curvature reaches {k_abs:.3g} 1/m, at {3.6 * v0:.0f} km/h and mu {mu:g} "
+        return (f"its curvature reaches {k_abs:.3g} 1/m, at {mps_to_kmh(v0):.0f} km/h and mu "
+                f"{mu:g} "
                 f"at least the planner's whole budget rho_max = {k_budget:.3g} 1/m: no "
                 f"manoeuvre has room")
     y_far = max(abs(left), abs(right))
@@ -281,7 +251,7 @@ class CollisionArea:
     threat: bool
 
 
-class Path:
+class PlannedPath:
     """The reference of a plan from its planning instant: prefix, T1..T6 of eq. (15), tail."""
     # Time t is measured from the planning instant, stations are absolute (front bumper at
     # ``s0 + v t``). Every segment holds ``rho - kappa = a sin(w tau) + b cos(w tau) + c`` so
@@ -361,7 +331,7 @@ class Path:
         return np.array(rows)
 
     def __repr__(self) -> str:
-        return (f"Path(v={self.v:g}, s0={self.s0:g}, t0={self.t0:g}, "
+        return (f"PlannedPath(v={self.v:g}, s0={self.s0:g}, t0={self.t0:g}, "
                 f"t_finish={self.t_finish:g}, segments={self.segs.shape[0]})")
 
 
@@ -374,10 +344,10 @@ def _fast(cls, **kw):
 
 @dataclass(frozen=True)
 class Maneuver:
-    """An eq. (15) manoeuvre: its parameters, target y_lim, start t0 / s_start and its Path."""
+    """An eq. (15) manoeuvre: parameters, target y_lim, start t0 / s_start and its PlannedPath."""
     # An eq. (15) manoeuvre: parameters (side-normalised amplitudes rho1, rho2 of the relative
     # curvature, plateaus T12, T22, period T_c), target y_lim (absolute, real frame), start time
-    # t0 and station s_start, duration t_end = T_c + T12 + T22, peaks, and its Path.
+    # t0 and station s_start, duration t_end = T_c + T12 + T22, peaks, and its PlannedPath.
 
     side: str
     case: int
@@ -394,7 +364,7 @@ class Maneuver:
     rho_peak: float
     rho_max: float
     psi_peak: float
-    path: Path = field(repr=False, compare=False)
+    path: PlannedPath = field(repr=False, compare=False)
 
     @property
     def rho_rate_peak(self) -> float:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from swerve.planning import kernels as kn
-from swerve.planning.types import CollisionArea, Maneuver, Path
+from swerve.planning.types import CollisionArea, Maneuver, PlannedPath
 
 SIDES = ("left", "right")
 
@@ -79,7 +79,7 @@ class _Ctx:
         if segs is None:
             segs = kn.make_segments(self.pre, self.pre.shape[0], t0, v, sg, T, r1, r2, t12, t22)
         t_end = T + t12 + t22
-        path = Path(segs, v, kappa, ego.s, t0, t0 + t_end)
+        path = PlannedPath(segs, v, kappa, ego.s, t0, t0 + t_end)
         knrm = sg * kappa
         r0 = self.head[kn.H_R0]
         rt0 = sg * r0
@@ -158,7 +158,7 @@ class Avoid(_Verdict):
 
     side: str
     maneuver: Maneuver
-    path: Path = field(repr=False)
+    path: PlannedPath = field(repr=False)
 
     @property
     def alternative(self) -> Maneuver | None:

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from swerve.control.design.cpc import TWO_PI, CPCDesign, pi_for_crossover  # noqa: E402
+from swerve.control.design import TWO_PI, CPCDesign, pi_for_crossover  # noqa: E402
 from swerve.control.design.frequency import GRID_HZ, GRID_W, margins  # noqa: E402
 from swerve.control.design.sensitivity import (  # noqa: E402
     MUS,
@@ -21,6 +21,7 @@ from swerve.control.design.sensitivity import (  # noqa: E402
     preview_responses,
     speed_sensitivity,
 )
+from swerve.units import mps_to_kmh  # noqa: E402
 
 F_LO, F_HI = 0.02, 10.0
 """Frequency range of the Bode plots [Hz]."""
@@ -42,7 +43,7 @@ def _band(f):
 
 def _title(design: CPCDesign) -> str:
     a = design.actuator
-    return (f"{design.vehicle.name}, {design.v * 3.6:.0f} km/h, mu {design.mu:g}, "
+    return (f"{design.vehicle.name}, {mps_to_kmh(design.v):.0f} km/h, mu {design.mu:g}, "
             f"actuator {a.natural_freq_hz:g} Hz / {a.damping:g} / {a.delay_s:g} s")
 
 
@@ -119,7 +120,7 @@ def plot_fig5(design: CPCDesign, path: Path, speeds_kmh=SPEEDS_KMH) -> Path:
     ap.set_ylim(-540, -90)
     am.legend(fontsize=7, ncol=2)
     ap.legend(fontsize=7, loc="lower left", ncol=2)
-    am.set_title(f"Fig. 5: speed sensitivity of the {design.v * 3.6:.0f} km/h design "
+    am.set_title(f"Fig. 5: speed sensitivity of the {mps_to_kmh(design.v):.0f} km/h design "
                  f"(normalised by v^2)\n" + _title(design), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -154,8 +155,8 @@ def plot_speed_summary(design: CPCDesign, path: Path, speeds_kmh=SPEEDS_KMH) -> 
         a.legend(fontsize=7)
     for a in ax[1]:
         a.set_xlabel("speed [km/h]")
-    fig.suptitle(f"Speed sensitivity: {design.v * 3.6:.0f} km/h design with K_e by eq. (11) vs "
-                 f"a design per speed\n" + _title(design), fontsize=10)
+    fig.suptitle(f"Speed sensitivity: {mps_to_kmh(design.v):.0f} km/h design with K_e by eq. "
+                 f"(11) vs a design per speed\n" + _title(design), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -27,8 +27,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 
-from swerve.geometry import rectangle_corners  # noqa: E402
-from swerve.vehicle.params import G  # noqa: E402
+from swerve.geometry import footprint_to_cog, rectangle_corners  # noqa: E402
+from swerve.units import G  # noqa: E402
 
 FOOTPRINT_DT = 0.25
 """Footprints are drawn every this many seconds [s] in the top view."""
@@ -166,13 +166,11 @@ def _is_peer(ev) -> bool:
 def _peer_cog(run, ev):
     """World CoG points of a feasible peer plan (its footprint-centre samples moved back along
     the path's tangent), or None."""
-    from swerve.planning.peers.base import footprint_to_cog
-
     p = ev.plan
     if not ev.feasible or len(p.x) < 2:
         return None
     veh = run.scenario.vehicle.params()
-    gx, gy = footprint_to_cog(p, veh.cog_to_centre)
+    gx, gy = footprint_to_cog(p.x, p.y, veh.cog_to_centre)
     return np.asarray(gx, dtype=float), np.asarray(gy, dtype=float)
 
 
@@ -219,22 +217,17 @@ def _planner_text(run) -> str:
         f" (+{len(run.events) - 4})" if len(run.events) > 4 else "")
 
 
-def _top_view(run, title: str):
-    from swerve.planning.verdict import Avoid
-
-    veh = run.scenario.vehicle.params()
-    lim = run.limits
-    t = run.sim.arrays["t"]
-    cx, cy, cyaw = run.ego_centre
+def _top_window(run) -> tuple[float, float]:
+    """Station range (xlo, xhi) of the top view, from the ego front bumper at t = 0."""
     s0 = run.s_front0
     lo, hi = run_stretch(run, margin=5.0)
     xlo, xhi = lo - s0, hi - s0
-    xlo = min(xlo, _behind_start(run, xlo))
-    fig, ax = plt.subplots(figsize=(13, 5.6), constrained_layout=True)
-    e_span = [lim.right, lim.left]  # lateral extent of what is drawn (clamped, see below)
-    ego_span: list[float] = []
+    return min(xlo, _behind_start(run, xlo)), xhi
 
-    # lanelet boundaries (CommonRoad), projected onto the lane centre line
+
+def _top_lanelets(ax, run, xlo: float, xhi: float) -> list[float]:
+    """Draw the lanelet boundaries (CommonRoad) in road coordinates; their lateral extent."""
+    e_span: list[float] = []
     first = True
     for _, lb, rb in lanelet_boundaries(run):
         for b in (lb, rb):
@@ -249,6 +242,11 @@ def _top_view(run, title: str):
             win = np.isfinite(bs) & (bs > xlo) & (bs < xhi)
             if np.any(win):
                 e_span += [float(np.min(be[win])), float(np.max(be[win]))]
+    return e_span
+
+
+def _top_limits(ax, lim, xhi: float) -> None:
+    """Draw the road limits and the lane centre line (horizontal lines) with their names."""
     ax.axhline(lim.left, color="k", lw=2.2, zorder=2)
     ax.axhline(lim.right, color="k", lw=2.2, zorder=2)
     ax.axhline(0.0, color="0.5", ls=":", lw=1, zorder=2)
@@ -258,8 +256,14 @@ def _top_view(run, title: str):
         ax.annotate(name, (xhi, e), xytext=(-4, 2), textcoords="offset points", fontsize=8,
                     ha="right", va="bottom", color="k" if e else "0.4")
 
+
+def _top_plans(ax, run) -> list[float]:
+    """Draw the plans in road coordinates; the collision areas' lateral extent."""
+    from swerve.planning.verdict import Avoid
+
     # swerve's plans: collision areas (planner stations = road station - s_front0) and the
     # CoG reference; a peer's plans: its footprint-centre samples
+    e_span: list[float] = []
     first_area, first_peer = True, True
     for ev in run.events:
         if _is_peer(ev):
@@ -286,9 +290,16 @@ def _top_view(run, title: str):
             ax.plot(rs, re, "--", color=_plan_colour(run, ev), lw=1.3, zorder=6,
                     label=f"planned CoG path at t = {ev.t:.2f} s ({v.side}, T_c "
                           f"{v.maneuver.T_c:.2f} s)")
+    return e_span
 
-    # footprints: ego (grey), obstacles (red: filled once detected, outline before)
-    obst = _obstacles(run)
+
+def _top_footprints(ax, run, obst, xlo: float, xhi: float) -> tuple[list[float], list[float]]:
+    """Draw ego (grey) and obstacle (red) footprints; their lateral extents (ego, in window)."""
+    veh = run.scenario.vehicle.params()
+    t = run.sim.arrays["t"]
+    cx, cy, cyaw = run.ego_centre
+    ego_span: list[float] = []
+    e_span: list[float] = []
     idx = _footprint_indices(t, FOOTPRINT_DT)
     for i in idx:
         P = _corners(cx[i], cy[i], cyaw[i], veh.length, veh.width)
@@ -307,7 +318,13 @@ def _top_view(run, title: str):
         if xlo < qs.mean() < xhi:
             ax.annotate(f"obstacle {tr.id}", (qs.mean(), qe.max()), xytext=(0, 3),
                         textcoords="offset points", ha="center", fontsize=7, color="C3")
+    return ego_span, e_span
+
+
+def _top_executed(ax, run, obst) -> None:
+    """Draw the executed CoG path in road coordinates, with time marks (also moving obstacles')."""
     r = run.sim.arrays
+    t = r["t"]
     gs, ge = to_road(run, r["x"], r["y"])
     ax.plot(gs, ge, "C0", lw=1.5, zorder=7, label="executed (CoG)")
     _time_marks(ax, t, gs, ge, "C0", below=True)
@@ -315,6 +332,12 @@ def _top_view(run, title: str):
         if np.hypot(ox[-1] - ox[0], oy[-1] - oy[0]) > 1.0:  # a moving obstacle: its times too
             _time_marks(ax, t, *to_road(run, ox, oy), "C3", below=False)
 
+
+def _top_finish(fig, ax, run, title: str, obst, spans, window) -> None:
+    """Legend proxies, the lateral range (from the spans), labels, title and legend."""
+    lim = run.limits
+    e_span, ego_span = spans
+    xlo, xhi = window
     # legend proxies for the footprints
     ax.add_patch(MplPolygon(np.zeros((3, 2)), fc="0.2", alpha=0.25, ec="0.2",
                             label=f"ego footprint every {FOOTPRINT_DT:g} s"))
@@ -336,17 +359,28 @@ def _top_view(run, title: str):
     fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", fontsize=8,
                ncol=3, frameon=False)
     ax.grid(True, alpha=0.3)
+
+
+def _top_view(run, title: str):
+    """The top view in road coordinates (station against lateral offset, lateral stretched)."""
+    lim = run.limits
+    xlo, xhi = _top_window(run)
+    fig, ax = plt.subplots(figsize=(13, 5.6), constrained_layout=True)
+    e_span = [lim.right, lim.left]  # lateral extent of what is drawn (clamped, see _top_finish)
+    e_span += _top_lanelets(ax, run, xlo, xhi)  # projected onto the lane centre line
+    _top_limits(ax, lim, xhi)
+    e_span += _top_plans(ax, run)
+    obst = _obstacles(run)
+    ego_span, obst_span = _top_footprints(ax, run, obst, xlo, xhi)
+    e_span += obst_span
+    _top_executed(ax, run, obst)
+    _top_finish(fig, ax, run, title, obst, (e_span, ego_span), (xlo, xhi))
     return fig
 
 
-def _map_view(run, title: str):
-    from swerve.planning.verdict import Avoid
-
-    veh = run.scenario.vehicle.params()
-    t = run.sim.arrays["t"]
+def _map_window(run, edges, cr_obst) -> tuple[float, float, float, float]:
+    """The map view (xlo, xhi, ylo, yhi): the ego's sweep with the road around it, at least 1:4."""
     cx, cy, cyaw = run.ego_centre
-    edges = road_edges(run)
-    # the view: the ego's sweep with the road around it
     ox_, oy_, _ = run.to_output(cx, cy, cyaw)
     width = run.limits.left - run.limits.right
     m = max(8.0, 0.6 * width + 3.0)
@@ -355,7 +389,6 @@ def _map_view(run, title: str):
     for k in ("left", "right"):
         xlo, xhi = min(xlo, edges[k][:, 0].min()), max(xhi, edges[k][:, 0].max())
         ylo, yhi = min(ylo, edges[k][:, 1].min()), max(yhi, edges[k][:, 1].max())
-    cr_obst = commonroad_obstacle_outlines(run)
     for _, P in cr_obst:  # the file's obstacles near the ego's sweep (also those left out)
         c = P.mean(axis=0)
         if xlo - 25.0 < c[0] < xhi + 25.0 and ylo - 25.0 < c[1] < yhi + 25.0:
@@ -367,11 +400,11 @@ def _map_view(run, title: str):
         ylo, yhi = 0.5 * (ylo + yhi) - dx / 8.0, 0.5 * (ylo + yhi) + dx / 8.0
     elif dx < dy / 4.0:
         xlo, xhi = 0.5 * (xlo + xhi) - dy / 8.0, 0.5 * (xlo + xhi) + dy / 8.0
-    dx, dy = xhi - xlo, yhi - ylo
-    w = 12.0
-    h = float(np.clip(w * dy / dx + 1.2, 4.0, 11.0))
-    fig, ax = plt.subplots(figsize=(w, h), constrained_layout=True)
+    return xlo, xhi, ylo, yhi
 
+
+def _map_road(ax, run, edges, cr_obst) -> None:
+    """Draw the lanelet boundaries, road limits, CommonRoad obstacle shapes and centre line."""
     first = True
     for _, lb, rb in lanelet_boundaries(run):
         for b in (lb, rb):
@@ -391,6 +424,12 @@ def _map_view(run, title: str):
         first = False
     ax.plot(*edges["centre"].T, color="0.5", ls=":", lw=1, zorder=2,
             label="ego lane centre line")
+
+
+def _map_plans(ax, run) -> None:
+    """Draw the plans in the output frame: peer plans (CoG) and swerve's planned CoG paths."""
+    from swerve.planning.verdict import Avoid
+
     first_peer = True
     for ev in run.events:
         if _is_peer(ev):
@@ -405,24 +444,39 @@ def _map_view(run, title: str):
             xr, yr, _ = run.to_output(xr, yr, np.zeros_like(xr))
             ax.plot(xr, yr, "--", color=_plan_colour(run, ev), lw=1.2, zorder=6,
                     label=f"planned CoG path at t = {ev.t:.2f} s")
+
+
+def _map_footprints(ax, run, obst) -> None:
+    """Draw the ego and obstacle footprints in the output frame every MAP_FOOTPRINT_DT."""
+    veh = run.scenario.vehicle.params()
+    t = run.sim.arrays["t"]
+    cx, cy, cyaw = run.ego_centre
     idx = _footprint_indices(t, MAP_FOOTPRINT_DT)
     for i in idx:
         P = np.column_stack(run.to_output(*_corners(cx[i], cy[i], cyaw[i], veh.length,
                                                     veh.width).T, 0.0)[:2])
         ax.add_patch(MplPolygon(P, closed=True, fc="0.2", alpha=0.15, ec="0.2", lw=0.6,
                                 zorder=3))
-    obst = _obstacles(run)
     for tr, (ox, oy, oyaw) in obst:
         for i in idx:
             Q = np.column_stack(run.to_output(*_corners(ox[i], oy[i], oyaw[i], tr.length,
                                                         tr.width).T, 0.0)[:2])
             ax.add_patch(_obstacle_patch(Q, t[i], tr))
+
+
+def _map_executed(ax, run) -> None:
+    """Draw the executed CoG path in the output frame with its start marked."""
     r = run.sim.arrays
     gx, gy, _ = run.to_output(r["x"], r["y"], r["psi"])
     ax.plot(gx, gy, "C0", lw=1.3, zorder=7, label="executed (CoG)")
     ax.plot(gx[0], gy[0], "o", color="C0", ms=4, zorder=8)
     ax.annotate("t = 0", (gx[0], gy[0]), xytext=(-4, 4), textcoords="offset points",
                 ha="right", fontsize=8, color="C0")
+
+
+def _map_finish(fig, ax, run, title: str, obst, window) -> None:
+    """Legend proxies, the to-scale view, labels, title and legend of the map view."""
+    xlo, xhi, ylo, yhi = window
     ax.add_patch(MplPolygon(np.zeros((3, 2)), fc="0.2", alpha=0.25, ec="0.2",
                             label=f"ego footprint every {MAP_FOOTPRINT_DT:g} s"))
     _obstacle_legend(ax, obst)
@@ -437,6 +491,23 @@ def _map_view(run, title: str):
     fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", fontsize=8,
                ncol=3, frameon=False)
     ax.grid(True, alpha=0.3)
+
+
+def _map_view(run, title: str):
+    """The map view: the run in the output frame to scale."""
+    edges = road_edges(run)
+    cr_obst = commonroad_obstacle_outlines(run)
+    window = xlo, xhi, ylo, yhi = _map_window(run, edges, cr_obst)
+    dx, dy = xhi - xlo, yhi - ylo
+    w = 12.0
+    h = float(np.clip(w * dy / dx + 1.2, 4.0, 11.0))
+    fig, ax = plt.subplots(figsize=(w, h), constrained_layout=True)
+    _map_road(ax, run, edges, cr_obst)
+    _map_plans(ax, run)
+    obst = _obstacles(run)
+    _map_footprints(ax, run, obst)
+    _map_executed(ax, run)
+    _map_finish(fig, ax, run, title, obst, window)
     return fig
 
 

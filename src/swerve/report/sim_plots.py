@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from swerve.sim.result import SimResult  # noqa: E402
-from swerve.vehicle.params import G  # noqa: E402
+from swerve.units import G  # noqa: E402
 
 
 def plot_tracking(result: SimResult, path, out_png: str | Path, title: str = "") -> Path:

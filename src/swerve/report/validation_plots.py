@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from swerve.control.trackers import DEFAULT_TRACKER  # noqa: E402
-from swerve.vehicle.params import G  # noqa: E402
+from swerve.units import G  # noqa: E402
 
 
 def _colours(names):

@@ -1,6 +1,6 @@
 """Arc-length parametrised reference paths, built-in roads and the ISO 3888-1 cone course.
 
-:class:`Path` holds uniform samples ``s, x, y, psi, kappa`` and projects points onto them
+:class:`ReferencePath` holds uniform samples ``s, x, y, psi, kappa`` and projects points onto them
 (:class:`Projection`); :mod:`swerve.road.kernels` has the numba kernels for hot loops.
 """
 
@@ -14,12 +14,12 @@ from swerve.road.builtin import (
 from swerve.road.cones import ConeCourse, iso3888_1_course
 from swerve.road.dlc import dlc, dlc_amplitude, dlc_scale, double_lane_change
 from swerve.road.kernels import interp_uniform, pose_uniform, project_index
-from swerve.road.path import Path, Projection
+from swerve.road.path import Projection, ReferencePath
 
 __all__ = [
     "BUILTIN_PATHS",
     "ConeCourse",
-    "Path",
+    "ReferencePath",
     "Projection",
     "builtin_path",
     "dlc",

@@ -14,8 +14,9 @@ import numpy as np
 
 from swerve.errors import ParameterError, check_range
 from swerve.road.cones import ConeCourse, iso3888_1_course
-from swerve.road.dlc import G, dlc, double_lane_change
-from swerve.road.path import Path
+from swerve.road.dlc import dlc, double_lane_change
+from swerve.road.path import ReferencePath
+from swerve.units import G, kmh_to_mps
 
 __all__ = [
     "BUILTIN_PATHS",
@@ -30,14 +31,14 @@ __all__ = [
 ]
 
 
-def straight_road(length: float = 500.0, ds: float = 0.1) -> Path:
+def straight_road(length: float = 500.0, ds: float = 0.1) -> ReferencePath:
     """Straight road of ``length`` metres from the origin along +x."""
-    return Path.straight(length, ds=ds)
+    return ReferencePath.straight(length, ds=ds)
 
 
 def wide_bend_radius(v_kmh: float, a_lat_g: float) -> float:
     """Design radius R = v^2 / (a_lat g) [m]; 90 km/h at 0.9 g gives R = 70.8 m."""
-    v = check_range("v_kmh", v_kmh, 0.0, 300.0, lo_open=True, unit="km/h") / 3.6
+    v = kmh_to_mps(check_range("v_kmh", v_kmh, 0.0, 300.0, lo_open=True, unit="km/h"))
     a = check_range("a_lat_g", a_lat_g, 0.0, 2.0, lo_open=True, unit="g")
     return v * v / (a * G)
 
@@ -45,7 +46,7 @@ def wide_bend_radius(v_kmh: float, a_lat_g: float) -> float:
 def wide_bend(v_design_kmh: float = 90.0, a_lat_g: float = 0.9, mu: float = 1.0,
               straight_in: float = 100.0, clothoid: float = 100.0,
               arc_angle_deg: float = 90.0, straight_out: float = 100.0,
-              ds: float = 0.1) -> Path:
+              ds: float = 0.1) -> ReferencePath:
     """The paper's wide left bend: straight, clothoid, arc of radius R, clothoid, straight.
 
     Geometry (s from the origin, heading +x, turning left): ``straight_in`` m of straight; a
@@ -85,10 +86,10 @@ def wide_bend(v_design_kmh: float = 90.0, a_lat_g: float = 0.9, mu: float = 1.0,
                 k_knots.append(k0)
         s_knots.append(s_knots[-1] + length)
         k_knots.append(k1)
-    return Path.from_curvature(np.array(s_knots), np.array(k_knots), ds=ds)
+    return ReferencePath.from_curvature(np.array(s_knots), np.array(k_knots), ds=ds)
 
 
-BUILTIN_PATHS: MappingProxyType[str, Callable[..., Path]] = MappingProxyType({
+BUILTIN_PATHS: MappingProxyType[str, Callable[..., ReferencePath]] = MappingProxyType({
     "straight": straight_road,
     "wide-bend": wide_bend,
     "dlc": double_lane_change,
@@ -96,7 +97,7 @@ BUILTIN_PATHS: MappingProxyType[str, Callable[..., Path]] = MappingProxyType({
 """Built-in path factories by name (``"dlc"`` needs ``speed_kmh``)."""
 
 
-def builtin_path(name: str, **kwargs: float) -> Path:
+def builtin_path(name: str, **kwargs: float) -> ReferencePath:
     """Build the built-in path ``name`` (a key of ``BUILTIN_PATHS``) with keyword arguments."""
     try:
         factory = BUILTIN_PATHS[name]

@@ -26,11 +26,9 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from swerve.errors import ParameterError, check_range
-from swerve.road.path import Path
+from swerve.road.path import ReferencePath
 from swerve.road.sampling import resample_parametric
-
-G = 9.81
-"""Gravity [m/s^2] (the value swerve uses everywhere)."""
+from swerve.units import G, kmh_to_mps
 
 _A1 = 2.4 / 25.0
 _A2 = 2.4 / 21.95
@@ -85,7 +83,7 @@ def _peak_curvature(lam: float, amp: float) -> float:
 
 def dlc_scale(speed_kmh: float, shift: float = 3.5, a_peak_g: float = 0.8) -> float:
     """Length scale lambda of the double lane change giving ``v^2 max|kappa| = a_peak_g g``."""
-    v = check_range("speed_kmh", speed_kmh, 0.0, 300.0, lo_open=True, unit="km/h") / 3.6
+    v = kmh_to_mps(check_range("speed_kmh", speed_kmh, 0.0, 300.0, lo_open=True, unit="km/h"))
     shift = check_range("shift", shift, -20.0, 20.0, unit="m")
     if shift == 0.0:
         raise ParameterError("shift must be nonzero (left > 0, right < 0), got 0.0 m")
@@ -101,7 +99,7 @@ def dlc_scale(speed_kmh: float, shift: float = 3.5, a_peak_g: float = 0.8) -> fl
 
 def double_lane_change(speed_kmh: float, shift: float = 3.5, a_peak_g: float = 0.8,
                        lead_in: float = 50.0, lead_out: float = 100.0,
-                       ds: float = 0.1) -> Path:
+                       ds: float = 0.1) -> ReferencePath:
     """Symmetric tanh double lane change (Falcone et al. 2007) scaled to ``a_peak_g`` at speed.
 
     The path starts at (0, 0) heading along +x. The manoeuvre spans unscaled x in
@@ -123,7 +121,7 @@ def double_lane_change(speed_kmh: float, shift: float = 3.5, a_peak_g: float = 0
         return u, f, np.ones_like(u), f1 / lam, np.zeros_like(u), f2 / lam**2
 
     ds = check_range("ds", ds, 0.0, 10.0, lo_open=True, unit="m")
-    return Path(*resample_parametric(fn, np.array([0.0, x_end]), ds, du_max=ds))
+    return ReferencePath(*resample_parametric(fn, np.array([0.0, x_end]), ds, du_max=ds))
 
 
 dlc = double_lane_change

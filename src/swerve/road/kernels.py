@@ -6,7 +6,7 @@ exact on lines and circles and within ~1e-8 m of a clothoid at ds = 0.1 m. Beyon
 path continues as a straight line with the end heading (curvature 0 there).
 
 All kernels are ``@njit(cache=True)`` and may be called from other numba code with the arrays a
-:class:`swerve.road.Path` exposes as attributes.
+:class:`swerve.road.ReferencePath` exposes as attributes.
 """
 
 from __future__ import annotations

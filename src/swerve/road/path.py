@@ -1,4 +1,4 @@
-"""Arc-length parametrised reference paths: :class:`Path` and :class:`Projection`.
+"""Arc-length parametrised reference paths: :class:`ReferencePath` and :class:`Projection`.
 
 A path is stored as uniformly spaced samples ``s, x, y, psi, kappa`` (float64, C-contiguous,
 read-only). Between samples it is the circular arc through both samples (see
@@ -52,7 +52,7 @@ def _check_ds(ds: float) -> float:
     return check_range("path.ds", ds, 0.0, 100.0, lo_open=True, unit="m")
 
 
-class Path:
+class ReferencePath:
     """Immutable reference path sampled uniformly in arc length ``s``.
 
     Attributes ``s, x, y, psi, kappa`` are read-only contiguous float64 arrays meant to be passed
@@ -88,19 +88,19 @@ class Path:
         object.__setattr__(self, "_ds", float(ds))
 
     def __setattr__(self, name: str, value: object) -> None:
-        raise AttributeError("Path is immutable")
+        raise AttributeError("ReferencePath is immutable")
 
     def __delattr__(self, name: str) -> None:
-        raise AttributeError("Path is immutable")
+        raise AttributeError("ReferencePath is immutable")
 
     def __reduce__(self):
-        return (Path, (self._s, self._x, self._y, self._psi, self._kappa))
+        return (ReferencePath, (self._s, self._x, self._y, self._psi, self._kappa))
 
     def __len__(self) -> int:
         return self._s.shape[0]
 
     def __repr__(self) -> str:
-        return (f"Path(n={len(self)}, s=[{self._s[0]:g}, {self._s[-1]:g}] m, "
+        return (f"ReferencePath(n={len(self)}, s=[{self._s[0]:g}, {self._s[-1]:g}] m, "
                 f"ds={self._ds:.4g} m)")
 
     # ------------------------------------------------------------------ arrays
@@ -142,8 +142,8 @@ class Path:
     # ------------------------------------------------------------ constructors
     @classmethod
     def from_curvature(cls, s_knots: object, kappa_knots: object, x0: float = 0.0,
-                       y0: float = 0.0, psi0: float = 0.0, ds: float = 0.1) -> Path:
-        """Path whose curvature is piecewise linear in s between knots (exact heading).
+                       y0: float = 0.0, psi0: float = 0.0, ds: float = 0.1) -> ReferencePath:
+        """ReferencePath whose curvature is piecewise linear in s between knots (exact heading).
 
         A repeated knot makes a curvature step. The path's ``s`` runs from ``s_knots[0]`` to
         ``s_knots[-1]``; positions are integrated by 8-point Gauss-Legendre on every interval
@@ -166,7 +166,7 @@ class Path:
 
     @classmethod
     def from_waypoints(cls, x: object, y: object, ds: float = 0.1,
-                       bc_type: str = "not-a-knot") -> Path:
+                       bc_type: str = "not-a-knot") -> ReferencePath:
         """Smooth path through waypoints (cubic spline in chord length, resampled in s)."""
         xa = np.array(x, dtype=np.float64, ndmin=1)
         ya = np.array(y, dtype=np.float64, ndmin=1)
@@ -199,7 +199,7 @@ class Path:
 
     @classmethod
     def straight(cls, length: float, x0: float = 0.0, y0: float = 0.0, psi0: float = 0.0,
-                 ds: float = 0.1) -> Path:
+                 ds: float = 0.1) -> ReferencePath:
         """Straight path of ``length`` from ``(x0, y0)`` with heading ``psi0``."""
         length = check_range("length", length, 0.0, None, lo_open=True, unit="m")
         x0, y0 = check_finite("x0", x0), check_finite("y0", y0)
@@ -269,7 +269,7 @@ class Path:
         k = (pb - pa) / window
         return float(k) if np.ndim(s) == 0 else k
 
-    def offset(self, d: float, ds: float | None = None) -> Path:
+    def offset(self, d: float, ds: float | None = None) -> ReferencePath:
         """Parallel path at lateral offset ``d`` (left +): curvature kappa / (1 - d kappa)."""
         d = check_finite("offset d", d)
         g = 1.0 - d * self._kappa
@@ -281,5 +281,5 @@ class Path:
                                 else _check_ds(ds))
         xp, yp, pp = self.pose(u)
         kp = np.interp(u, self._s, self._kappa)
-        return Path(self._s[0] + s_o, xp - d * np.sin(pp), yp + d * np.cos(pp), pp,
+        return ReferencePath(self._s[0] + s_o, xp - d * np.sin(pp), yp + d * np.cos(pp), pp,
                     kp / (1.0 - d * kp))

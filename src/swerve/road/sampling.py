@@ -1,7 +1,7 @@
 """Uniform arc-length sampling: curvature integration and parametric-curve resampling.
 
-Both return the five arrays ``(s, x, y, psi, kappa)`` of a :class:`swerve.road.Path`, uniform in
-``s`` with a step of at most ``ds``.
+Both return the five arrays ``(s, x, y, psi, kappa)`` of a
+:class:`swerve.road.ReferencePath`, uniform in ``s`` with a step of at most ``ds``.
 """
 
 from __future__ import annotations

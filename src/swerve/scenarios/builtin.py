@@ -44,10 +44,10 @@ def load(name_or_file: str | Path) -> Scenario:
 
 
 def load_case(name_or_file: str | Path, **options):
-    """The run case (:class:`swerve.scenarios.run.Case`) of a TOML file, a built-in name or a
+    """The run case (:class:`swerve.scenarios.case.Case`) of a TOML file, a built-in name or a
     CommonRoad XML file; ``options`` (XML only): see
     :func:`swerve.scenarios.commonroad_import.case_from_commonroad`."""
-    from swerve.scenarios.run import case_from_scenario
+    from swerve.scenarios.case import case_from_scenario
 
     if Path(name_or_file).suffix.lower() == ".xml":
         from swerve.scenarios.commonroad_import import load_commonroad

@@ -52,8 +52,8 @@ except ImportError as e:  # pragma: no cover - the commonroad extra is missing
 
 from swerve.errors import ParameterError, check_range
 from swerve.planning import RoadLimits
-from swerve.planning.peers.base import CommonRoadCase
-from swerve.road import Path
+from swerve.road import ReferencePath
+from swerve.scenarios.case import CommonRoadCase
 from swerve.vehicle.params import COMMONROAD_PRESETS
 
 DT = 0.1
@@ -110,7 +110,7 @@ def lane_edges(left: float, right: float, lane_width: float = LANE_WIDTH) -> tup
     return edges, int(np.argmin(np.abs(mids)))
 
 
-def _stations(road: Path, edges: list[float], s_from: float, s_to: float) -> np.ndarray:
+def _stations(road: ReferencePath, edges: list[float], s_from: float, s_to: float) -> np.ndarray:
     """Road stations of the lanelet vertices: chords within EDGE_TOL of every edge curve."""
     k = np.abs(road.curvature(road.s))
     k_max = 0.0
@@ -126,7 +126,7 @@ def _stations(road: Path, edges: list[float], s_from: float, s_to: float) -> np.
     return np.linspace(s_from, s_to, n)
 
 
-def lanelet_network_for_road(road: Path, left: float, right: float, *,
+def lanelet_network_for_road(road: ReferencePath, left: float, right: float, *,
                              lane_width: float = LANE_WIDTH, first_id: int = 1,
                              s_range: tuple[float, float] | None = None) -> LaneletNetwork:
     """A lanelet network whose drivable area is the road between ``right`` and ``left`` [m] of

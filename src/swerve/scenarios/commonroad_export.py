@@ -68,7 +68,7 @@ except ImportError as e:  # pragma: no cover - the commonroad extra is missing
                       f"(pip install swerve[commonroad]): {e}") from None
 
 from swerve.errors import ParameterError
-from swerve.planning.peers.base import CommonRoadCase
+from swerve.scenarios.case import CommonRoadCase
 from swerve.scenarios.commonroad_build import (
     BUILT_SOURCE,
     OBSTACLE_ID0,

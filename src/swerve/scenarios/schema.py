@@ -23,6 +23,7 @@ from pydantic import (
 )
 
 from swerve.errors import ScenarioError
+from swerve.units import kmh_to_mps
 
 
 class _Strict(BaseModel):
@@ -299,7 +300,7 @@ class Scenario(_Strict):
     @property
     def v0(self) -> float:
         """Initial ego speed [m/s]."""
-        return self.ego.speed_kmh / 3.6
+        return kmh_to_mps(self.ego.speed_kmh)
 
 
 def _first_error(e: ValidationError) -> str:

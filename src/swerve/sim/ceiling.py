@@ -37,9 +37,9 @@ from swerve.control.design.tracking import TrackingPredictor, bumper_excursion
 from swerve.control.trackers import tracker
 from swerve.planning.maneuver import solve_maneuver
 from swerve.planning.margin import MARGIN_TOL
-from swerve.road import Path
+from swerve.road import ReferencePath
+from swerve.units import G
 from swerve.vehicle import make_plant
-from swerve.vehicle.params import G
 
 U_MAX = 0.94
 """The paper's budget over mu g: the ceiling is at most this."""
@@ -135,7 +135,7 @@ class Ceiling:
         return f"at {t.u:.2f}: {why}"
 
 
-def _reference(man, vehicle) -> Path:
+def _reference(man, vehicle) -> ReferencePath:
     """The CoG reference of a manoeuvre on a straight road, as ``swerve run`` builds it: the
     footprint centre's path, the CoG ``cog_to_centre`` behind it, a straight lead-in and the
     target lane after."""
@@ -149,7 +149,7 @@ def _reference(man, vehicle) -> Path:
     x_tail = np.arange(x[-1] + 0.5, x[-1] + p.v * (SETTLE_S + 2.0), 0.5)
     xs = np.concatenate([x_lead, x, x_tail])
     ys = np.concatenate([np.zeros_like(x_lead), y_cg, np.full_like(x_tail, y_cg[-1])])
-    return Path.from_waypoints(xs, ys, ds=0.1)
+    return ReferencePath.from_waypoints(xs, ys, ds=0.1)
 
 
 def quickest(design, u: float):

@@ -16,7 +16,7 @@ from swerve.geometry import rectangles  # noqa: F401  (re-exported)
 
 
 @dataclass(frozen=True)
-class Clearance:
+class ExecutedClearance:
     """Smallest footprint distance over a run (0 at contact), and when and with whom."""
 
     min_distance_m: float
@@ -36,7 +36,7 @@ def densify(t: np.ndarray, factor: int, *cols: np.ndarray) -> list[np.ndarray]:
 
 def footprint_clearance(ego_poly: np.ndarray, obstacle_polys: dict[int, np.ndarray],
                         t: np.ndarray, present: dict[int, np.ndarray] | None = None
-                        ) -> Clearance:
+                        ) -> ExecutedClearance:
     """Min distance between the ego polygons and each obstacle's polygons at the same times
     (only where ``present[id]`` is True, when given: an obstacle off the map is nowhere)."""
     best, t_best, who, first = np.inf, float(t[0]), None, None
@@ -50,8 +50,8 @@ def footprint_clearance(ego_poly: np.ndarray, obstacle_polys: dict[int, np.ndarr
         hit = np.flatnonzero(d <= 0.0)
         if hit.size and (first is None or t[hit[0]] < first):
             first = float(t[hit[0]])
-    return Clearance(min_distance_m=float(best), collision=bool(best <= 0.0), t_min_s=t_best,
-                     obstacle_id=who, t_first_contact_s=first)
+    return ExecutedClearance(min_distance_m=float(best), collision=bool(best <= 0.0),
+                             t_min_s=t_best, obstacle_id=who, t_first_contact_s=first)
 
 
 COLLISION_KINDS = ("front", "side", "struck_from_behind")

@@ -2,7 +2,7 @@
 
 A campaign (``swerve campaign``) asks whether the evasive function still holds when the car,
 its sensors or its object tracks are not the design's. A :class:`Perturbation` says how, for
-one closed-loop run (:func:`swerve.scenarios.run.run_case`):
+one closed-loop run (:func:`swerve.experiments.run.run_case`):
 
 - the car's steering actuator (``actuator``: its delay and bandwidth; the design keeps the
   scenario's) and its tyres (``stiffness_scale`` x both axles' cornering stiffness, the built-in

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swerve.vehicle.params import G
+from swerve.units import G
 
 # name -> (unit, description); the order of the CSV columns
 FIELDS: dict[str, tuple[str, str]] = {

@@ -12,7 +12,7 @@ from numba import njit
 from swerve.control.base import Controller, Measurement
 from swerve.errors import ParameterError, PlantError, check_range
 from swerve.road.kernels import project_index
-from swerve.road.path import Path
+from swerve.road.path import ReferencePath
 from swerve.sim.result import FIELDS, SimResult
 from swerve.vehicle import plant as P
 from swerve.vehicle.linear import steady_steer
@@ -67,6 +67,8 @@ def simulate(
     controller to a new reference path (``controller.set_path``): the simulator then measures
     against the controller's current path. ``until(t, plant_out, measurement)`` may end the run
     early at a control step by returning the reason (the result's ``message``).
+    Long because the control loop keeps every hot local in one frame: a helper call per
+    step would cost more than the CPC's own step.
 
     ``settle`` > 0 on a path that starts curved: the run starts in steady cornering. The same
     closed loop first runs ``settle`` s, unlogged, on the arc of the path's initial curvature
@@ -85,43 +87,11 @@ def simulate(
         )
     sensor = sensor or SensorModel()
     n = int(round(duration / dt_control))
-    rng = np.random.default_rng(sensor.seed)
-    nz_r = rng.normal(0.0, sensor.yaw_rate_noise, n + 1) if sensor.yaw_rate_noise else None
-    nz_e = rng.normal(0.0, sensor.lateral_noise, n + 1) if sensor.lateral_noise else None
-    nz_p = rng.normal(0.0, sensor.heading_noise, n + 1) if sensor.heading_noise else None
-
+    noise = _noise(sensor, n)
     settle = check_range("settle", settle, 0.0, 600.0, unit="s")
-    k0 = float(path.kappa[0])
-    if settle > 0.0 and k0 != 0.0:
-        # steady cornering at t = 0: the same closed loop, run first on the arc of the path's
-        # initial curvature that ends where the path starts (tangent), unlogged; the plant and
-        # the controller keep every state, and the controller then follows the path
-        simulate(plant, controller, lead_in_arc(path, v0 * settle, LEAD_OUT_M), settle, v0,
-                 dt_control=dt_control, sensor=sensor, stop_at_standstill=False,
-                 prime_steer=steady_steer(plant.vehicle, v0, plant.mu, k0))
-        # exactly the run's start position (the settled car is there within its residual
-        # error); the heading offset is then the CoG course's: the body keeps its settled
-        # attitude to the path (the side slip of steady cornering), or the car would start
-        # with a course error of beta (4 mrad at 90 km/h on 250 m: 6 cm of transient)
-        x0, y0, psi0 = path.pose_at(0.0)
-        attitude = math.remainder(float(plant.out[P.PSI]) - psi0, 2.0 * math.pi)
-        plant.place(x0 - lateral_offset * math.sin(psi0), y0 + lateral_offset * math.cos(psi0),
-                    psi0 + attitude + heading_offset)
-        plant.t = 0.0  # the run's clock starts now (the plant's messages give its times)
-        controller.set_path(path)
-    else:
-        x0, y0, psi0 = path.pose_at(0.0)
-        plant.reset(x0 - lateral_offset * math.sin(psi0), y0 + lateral_offset * math.cos(psi0),
-                    psi0 + heading_offset, v0)
-        controller.reset(path, v0)
-        if prime_steer is not None:
-            controller.prime(prime_steer)
-
+    _start(plant, controller, path, v0, settle, dt_control, sensor, lateral_offset,
+           heading_offset, prime_steer)
     L = np.zeros((n + 1, len(FIELDS)))
-    noise = np.zeros((n + 1, 3))
-    for j, nz in enumerate((nz_r, nz_e, nz_p)):
-        if nz is not None:
-            noise[:, j] = nz
     pa = (path.s, path.x, path.y, path.psi, path.kappa)
     m = Measurement()
     out = plant.out
@@ -180,6 +150,56 @@ def simulate(
         except PlantError as exc:  # the plant left its range: the run ends here, and says so
             last, failure = k, str(exc)
             break
+    return _result(L, last, n, failure, stopped, controller, plant)
+
+
+def _noise(sensor: SensorModel, n: int) -> np.ndarray:
+    """(n + 1, 3) sensor noise samples: yaw rate, lateral position, heading (0 where off),
+    drawn in that order from the sensor's seed."""
+    rng = np.random.default_rng(sensor.seed)
+    nz_r = rng.normal(0.0, sensor.yaw_rate_noise, n + 1) if sensor.yaw_rate_noise else None
+    nz_e = rng.normal(0.0, sensor.lateral_noise, n + 1) if sensor.lateral_noise else None
+    nz_p = rng.normal(0.0, sensor.heading_noise, n + 1) if sensor.heading_noise else None
+    noise = np.zeros((n + 1, 3))
+    for j, nz in enumerate((nz_r, nz_e, nz_p)):
+        if nz is not None:
+            noise[:, j] = nz
+    return noise
+
+
+def _start(plant, controller, path, v0, settle, dt_control, sensor, lateral_offset,
+           heading_offset, prime_steer) -> None:
+    """Put the car at the path's start with its offsets, the controller on the path (settled
+    in steady cornering first when ``settle`` > 0 on a curved start)."""
+    k0 = float(path.kappa[0])
+    if settle > 0.0 and k0 != 0.0:
+        # steady cornering at t = 0: the same closed loop, run first on the arc of the path's
+        # initial curvature that ends where the path starts (tangent), unlogged; the plant and
+        # the controller keep every state, and the controller then follows the path
+        simulate(plant, controller, lead_in_arc(path, v0 * settle, LEAD_OUT_M), settle, v0,
+                 dt_control=dt_control, sensor=sensor, stop_at_standstill=False,
+                 prime_steer=steady_steer(plant.vehicle, v0, plant.mu, k0))
+        # exactly the run's start position (the settled car is there within its residual
+        # error); the heading offset is then the CoG course's: the body keeps its settled
+        # attitude to the path (the side slip of steady cornering), or the car would start
+        # with a course error of beta (4 mrad at 90 km/h on 250 m: 6 cm of transient)
+        x0, y0, psi0 = path.pose_at(0.0)
+        attitude = math.remainder(float(plant.out[P.PSI]) - psi0, 2.0 * math.pi)
+        plant.place(x0 - lateral_offset * math.sin(psi0), y0 + lateral_offset * math.cos(psi0),
+                    psi0 + attitude + heading_offset)
+        plant.t = 0.0  # the run's clock starts now (the plant's messages give its times)
+        controller.set_path(path)
+    else:
+        x0, y0, psi0 = path.pose_at(0.0)
+        plant.reset(x0 - lateral_offset * math.sin(psi0), y0 + lateral_offset * math.cos(psi0),
+                    psi0 + heading_offset, v0)
+        controller.reset(path, v0)
+        if prime_steer is not None:
+            controller.prime(prime_steer)
+
+
+def _result(L, last: int, n: int, failure, stopped, controller, plant) -> SimResult:
+    """The logged rows up to ``last`` as a SimResult (a plant failure ends it unsuccessfully)."""
     arrays = {name: L[: last + 1, j].copy() for j, name in enumerate(FIELDS)}
     if failure is not None:
         return SimResult(arrays=arrays, controller=controller.name, plant=plant.name,
@@ -201,12 +221,12 @@ def lead_in_arc(path, before: float, after: float = 0.0):
     where a car in steady cornering comes from."""
     k0 = float(path.kappa[0])
     total = before + after
-    unit = Path.from_curvature([0.0, total], [k0, k0], ds=0.1)
+    unit = ReferencePath.from_curvature([0.0, total], [k0, k0], ds=0.1)
     xe, ye, pe = unit.pose_at(before)
     x0, y0, psi0 = path.pose_at(0.0)
     rot = psi0 - pe
     c, s = math.cos(rot), math.sin(rot)
-    return Path.from_curvature([0.0, total], [k0, k0], x0=x0 - (c * xe - s * ye),
+    return ReferencePath.from_curvature([0.0, total], [k0, k0], x0=x0 - (c * xe - s * ye),
                                y0=y0 - (s * xe + c * ye), psi0=rot, ds=0.1)
 
 

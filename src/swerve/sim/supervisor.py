@@ -8,7 +8,7 @@ reference (the plan mapped through the road's own Frenet frame), a ``Brake`` ful
 released once nothing is a threat any more. Each plan takes effect ``config.latency_s`` after
 it was asked for, from the measured state. What it did is a typed :class:`PlanningLog`
 (:meth:`Supervisor.log`), which the run's judge reads. The case it runs is a
-:class:`swerve.scenarios.run.Case` (read, never imported: the scenarios build on this layer).
+:class:`swerve.scenarios.case.Case` (the scenarios are the floor below the closed loop).
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,18 +34,13 @@ from swerve.planning import (
     plan,
 )
 from swerve.planning.margin import plan_with_margin
-from swerve.road import Path
+from swerve.planning.types import CURVATURE_WINDOW_M
+from swerve.road import ReferencePath
+from swerve.scenarios.case import Case
 from swerve.vehicle.actuator import BrakeParams
-
-if TYPE_CHECKING:  # the case is read, never imported at run time (no upward arrow)
-    from swerve.scenarios.run import Case
 
 BACK = 2.0
 """A new reference starts this far [m] behind the CoG (straight, so the CoG projects on it)."""
-CURVATURE_WINDOW_M = 10.0
-"""The road curvature the planner gets (at the ego car's station, and over a CommonRoad
-road's stretch for its range) is averaged over this [m]: a lanelet joint's kink is no
-curvature to plan on."""
 DT_CONTROL = 0.01
 """The closed loop's control step [s] (:func:`swerve.sim.simulate`'s default)."""
 KNOT_DT = 0.01
@@ -71,7 +65,7 @@ class PlanEvent:
     trigger: str
     ego: EgoState
     obstacles: tuple[Obstacle, ...]
-    reference: Path | None = None  # the CoG reference built from an Avoid
+    reference: ReferencePath | None = None  # the CoG reference built from an Avoid
     t_effect: float | None = None  # when it took effect (t + the planner latency)
     margin: float = 0.0  # tracking margin [m] beyond y_safe it was planned with
 
@@ -307,7 +301,7 @@ class Supervisor:
                 self._pending.append(ev)
         return 0.0
 
-    def _reference(self, verdict: Avoid, m, tau: float = 0.0) -> Path:
+    def _reference(self, verdict: Avoid, m, tau: float = 0.0) -> ReferencePath:
         """The CoG reference of a plan from ``tau`` after its planning instant (the latency):
         the plan itself in the road's own frame, then the target lane.
 
@@ -340,7 +334,7 @@ class Supervisor:
         s_all = np.concatenate([s_b, s_cg, s_t])
         y_all = np.concatenate([y_b, y_cg, np.full_like(s_t, y_cg[-1])])
         x, yw = self.road.from_frenet(s_all, y_all)
-        return Path.from_waypoints(x, yw, ds=0.1)
+        return ReferencePath.from_waypoints(x, yw, ds=0.1)
 
 
 SupervisorFactory = Callable[..., object]

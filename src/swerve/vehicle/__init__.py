@@ -1,6 +1,8 @@
 """Vehicle models: parameters, linear models (eq. 1-4), actuators (eq. 5) and plants."""
 
-from swerve.vehicle.actuator import ActuatorParams, BrakeParams, DelayLine
+from swerve.vehicle import commonroad_presets  # noqa: F401 (registers its presets with params)
+from swerve.vehicle.actuator import ActuatorParams, BrakeParams
+from swerve.vehicle.delay import DelayLine
 from swerve.vehicle.params import COMPACT_SEDAN, VehicleParams, get_preset, preset_names
 from swerve.vehicle.plant import Plant
 
@@ -17,11 +19,11 @@ def make_plant(name: str, vehicle: VehicleParams, actuator: ActuatorParams | Non
 
         return SingleTrackPlant(vehicle, actuator, mu, dt)
     if name == "commonroad-std":
-        from swerve.vehicle.commonroad_plants import CommonRoadSTDPlant
+        from swerve.vehicle.commonroad_std import CommonRoadSTDPlant
 
         return CommonRoadSTDPlant(vehicle, actuator, mu, dt)
     if name == "commonroad-mb":
-        from swerve.vehicle.commonroad_plants import CommonRoadMBPlant
+        from swerve.vehicle.commonroad_mb import CommonRoadMBPlant
 
         return CommonRoadMBPlant(vehicle, actuator, mu, dt)
     raise ParameterError(f"plant.model must be one of {', '.join(PLANTS)}, got {name!r}")

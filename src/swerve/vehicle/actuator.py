@@ -1,10 +1,23 @@
-"""Steering actuator (eq. 5), its exact delay, and the brake actuator.
+"""Steering actuator (eq. 5), its exact delay, and the brake actuator: written once here.
 
 G_steer(s) = w^2 / (s^2 + 2 xi w s + w^2) e^{-T_act s}. The delay is kept exact wherever it
-can be: ``frequency_response`` multiplies by e^{-j w T_act}; time simulation uses a
-:class:`DelayLine`. A rational (Pade) delay is only built where poles are needed
-(:func:`actuator_ss`), with order 5 by default: at 0.06 s its phase error stays below 0.1 deg up
-to 10 Hz, past every crossover swerve designs.
+can be: ``frequency_response`` multiplies by e^{-j w T_act}; time simulation uses a ring buffer
+at the plant step (:mod:`swerve.vehicle.delay`). A rational (Pade) delay is only built where
+poles are needed (:meth:`ActuatorParams.ss_pade`), with order 5 by default: at 0.06 s its phase
+error stays below 0.1 deg up to 10 Hz, past every crossover swerve designs.
+
+Every model of the actuator uses the pieces below, each written once:
+
+- :func:`steer_accel`, the second-order part's right-hand side; its state-space matrices
+  (:meth:`ActuatorParams.matrices`) are read off it, and its exact zero-order-hold
+  discretisation (:meth:`ActuatorParams.zoh`, stepped by :func:`zoh_step`) is built from them;
+- :func:`clip_command` (the command to the angle limit) and :func:`limit_state` (rate limit,
+  then the angle stop);
+- :func:`brake_target` (min(request, mu g)) and :func:`brake_ramp` (dead time, then the jerk-
+  limited ramp to it), which :class:`BrakeParams` uses too.
+
+The functions are plain Python that numba compiles as they are: the numba plants inline them
+through :mod:`swerve.vehicle.kernels`, so this module does not import numba.
 """
 
 from __future__ import annotations
@@ -14,10 +27,76 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swerve.errors import ActuatorError, ParameterError, check_range
+from swerve.errors import ActuatorError, check_range
+from swerve.units import G
+from swerve.vehicle.delay import DelayLine
 
 PADE_ORDER = 5
 """Order of the Pade approximation of e^{-T_act s} where a rational model is required."""
+
+
+def steer_accel(d_des, d, dd, w, z):
+    """delta_w'' of eq. (5)'s second-order part: w^2 (delta_des - delta_w) - 2 xi w delta_w'."""
+    return w * w * (d_des - d) - 2.0 * z * w * dd
+
+
+def zoh_step(phi_gam, d, dd, u):
+    """(delta_w, delta_w') one step on, holding ``u``: ``phi_gam`` = [Phi | Gamma] of
+    :meth:`ActuatorParams.zoh` (2 x 3)."""
+    return (phi_gam[0, 0] * d + phi_gam[0, 1] * dd + phi_gam[0, 2] * u,
+            phi_gam[1, 0] * d + phi_gam[1, 1] * dd + phi_gam[1, 2] * u)
+
+
+def clip_command(cmd, dmax):
+    """The steering command clipped to +-dmax, and 1.0 if it was clipped (else 0.0)."""
+    if cmd > dmax:
+        return dmax, 1.0
+    if cmd < -dmax:
+        return -dmax, 1.0
+    return cmd, 0.0
+
+
+def limit_state(d, dd, dmax, rmax):
+    """The actuator's limits on its state: the rate to +-rmax, then the angle to +-dmax, where
+    the rate may not push beyond the stop. Returns (d, dd, 1.0 if a limit acted else 0.0)."""
+    lim = 0.0
+    if dd > rmax:
+        dd = rmax
+        lim = 1.0
+    elif dd < -rmax:
+        dd = -rmax
+        lim = 1.0
+    if d > dmax:
+        d = dmax
+        if dd > 0.0:
+            dd = 0.0
+        lim = 1.0
+    elif d < -dmax:
+        d = -dmax
+        if dd < 0.0:
+            dd = 0.0
+        lim = 1.0
+    return d, dd, lim
+
+
+def brake_target(request, mu):
+    """The deceleration [m/s^2] the brake builds up to: min(request, mu g)."""
+    a = mu * G
+    if request < a:
+        return request
+    return a
+
+
+def brake_ramp(t_since, delay, jerk, a_max):
+    """Deceleration [m/s^2] ``t_since`` s after the request: none for the dead time ``delay``,
+    then ``jerk`` [m/s^3] up to ``a_max``."""
+    tau = t_since - delay
+    if tau <= 0.0:
+        return 0.0
+    a = jerk * tau
+    if a > a_max:
+        return a_max
+    return a
 
 
 @dataclass(frozen=True, slots=True)
@@ -38,6 +117,34 @@ class ActuatorParams:
     def omega(self) -> float:
         """w_steer = 2 pi f [rad/s]."""
         return 2.0 * math.pi * self.natural_freq_hz
+
+    @property
+    def lag_s(self) -> float:
+        """Low-frequency lag [s], -G'(0)/G(0) of eq. (5): the dead time plus 2 xi / w."""
+        return self.delay_s + 2.0 * self.damping / self.omega
+
+    def matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) of the second-order part: states (delta_w, delta_w'), input delta_des.
+
+        Read off :func:`steer_accel` (it is linear; the products with 0 and 1 are exact, so
+        A = [[0, 1], [-w^2, -2 xi w]], B = [0, w^2] to the last bit).
+        """
+        w, z = self.omega, self.damping
+        A = np.array([[0.0, 1.0],
+                      [steer_accel(0.0, 1.0, 0.0, w, z), steer_accel(0.0, 0.0, 1.0, w, z)]])
+        B = np.array([[0.0], [steer_accel(1.0, 0.0, 0.0, w, z)]])
+        return A, B
+
+    def zoh(self, dt: float) -> np.ndarray:
+        """[Phi | Gamma] (2 x 3): the exact zero-order-hold discretisation of
+        :meth:`matrices` at step ``dt``, for :func:`zoh_step`."""
+        from scipy.linalg import expm
+
+        A, B = self.matrices()
+        m = np.zeros((3, 3))
+        m[:2, :2] = A
+        m[:2, 2:] = B
+        return np.ascontiguousarray(expm(m * dt)[:2, :])
 
     def tf_rational(self):
         """The delay-free part w^2/(s^2 + 2 xi w s + w^2) as a python-control TransferFunction."""
@@ -81,14 +188,11 @@ class BrakeParams:
 
     def deceleration(self, t_since_request: float, a_max: float) -> float:
         """Deceleration [m/s^2] a given time after the request, ramping to ``a_max``."""
-        tau = t_since_request - self.delay_s
-        if tau <= 0.0:
-            return 0.0
-        return min(a_max, self.jerk_mps3 * tau)
+        return brake_ramp(t_since_request, self.delay_s, self.jerk_mps3, a_max)
 
     @staticmethod
     def cornering_limit(v: float, kappa: float, mu: float, vehicle, reserve: float = 2.0,
-                        g: float = 9.81) -> float:
+                        g: float = G) -> float:
         """Largest deceleration [m/s^2] leaving each axle ``reserve`` x the lateral force the path
         (curvature ``kappa``) needs at speed ``v`` (friction ellipse, longitudinal load
         transfer): how an AEB with ESC brakes on a bend. mu g on a straight path.
@@ -135,36 +239,15 @@ class BrakeParams:
         return d + v1 * v1 / (2.0 * a_max)
 
 
-class DelayLine:
-    """A pure delay of ``delay_s`` on a signal sampled every ``dt`` (a ring buffer).
-
-    The delay must be a whole number of samples (to 1e-9), so that it is exact: a plant at
-    1 kHz delays by exactly 0.06 s or 0.16 s. The output before the line fills is ``initial``.
-    """
-
-    __slots__ = ("_buf", "_i", "n")
-
-    def __init__(self, delay_s: float, dt: float, initial: float = 0.0) -> None:
-        n = delay_s / dt
-        if abs(n - round(n)) > 1e-6:
-            raise ParameterError(
-                f"actuator.delay_s ({delay_s:g} s) must be a whole number of plant steps "
-                f"({dt:g} s)"
-            )
-        self.n = int(round(n))
-        self._buf = np.full(max(self.n, 1), float(initial))
-        self._i = 0
-
-    def reset(self, value: float = 0.0) -> None:
-        """Fill the line with ``value``."""
-        self._buf[:] = value
-        self._i = 0
-
-    def push(self, u: float) -> float:
-        """Insert the sample for this step and return the one from ``n`` steps ago."""
-        if self.n == 0:
-            return u
-        out = self._buf[self._i]
-        self._buf[self._i] = u
-        self._i = (self._i + 1) % self.n
-        return float(out)
+__all__ = [
+    "PADE_ORDER",
+    "ActuatorParams",
+    "BrakeParams",
+    "DelayLine",
+    "brake_ramp",
+    "brake_target",
+    "clip_command",
+    "limit_state",
+    "steer_accel",
+    "zoh_step",
+]

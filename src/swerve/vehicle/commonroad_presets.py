@@ -31,7 +31,8 @@ import copy
 import functools
 
 from swerve.errors import ParameterError
-from swerve.vehicle.params import COMMONROAD_PRESETS, G, VehicleParams
+from swerve.units import G
+from swerve.vehicle.params import COMMONROAD_PRESETS, VehicleParams, register_preset_loader
 
 INSTALL_HINT = "pip install swerve[commonroad]"
 """How to get commonroad-vehicle-models."""
@@ -118,3 +119,6 @@ def commonroad_vehicle(name: str) -> VehicleParams:
         tyre_C=float(p.tire.p_cy1),
         tyre_E=min(float(p.tire.p_ey1), 1.0),
     )
+
+
+register_preset_loader(COMMONROAD_PRESETS, commonroad_vehicle)  # get_preset builds them

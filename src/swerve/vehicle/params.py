@@ -9,12 +9,11 @@ the magic-formula tyres of the nonlinear plant get from their peak D = mu * F_z.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, fields, replace
 
 from swerve.errors import ParameterError, check_range
-
-G = 9.81
-"""Gravity [m/s^2]."""
+from swerve.units import G  # also re-exported: swerve.vehicle.params.G
 
 
 @dataclass(frozen=True, slots=True)
@@ -157,6 +156,19 @@ _BUILTIN: dict[str, VehicleParams] = {COMPACT_SEDAN.name: COMPACT_SEDAN}
 # CommonRoad cars: the parameter set number of commonroad-vehicle-models.
 COMMONROAD_PRESETS: dict[str, int] = {"ford-escort": 1, "bmw-320i": 2, "vw-vanagon": 3}
 
+_LOADERS: dict[str, Callable[[str], VehicleParams]] = {}
+"""Presets built on demand (by name), registered by the modules that build them."""
+
+
+def register_preset_loader(names: Iterable[str], loader: Callable[[str], VehicleParams]) -> None:
+    """Let :func:`get_preset` build the presets ``names`` with ``loader(name)``.
+
+    :mod:`swerve.vehicle.commonroad_presets` registers the CommonRoad cars when it is imported
+    (``swerve.vehicle`` imports it), so this module need not import it.
+    """
+    for name in names:
+        _LOADERS[name] = loader
+
 
 def preset_names() -> list[str]:
     """Every preset name, CommonRoad ones included (they need the ``commonroad`` extra)."""
@@ -167,10 +179,9 @@ def get_preset(name: str) -> VehicleParams:
     """A preset by name; CommonRoad ones are read from commonroad-vehicle-models."""
     if name in _BUILTIN:
         return _BUILTIN[name]
-    if name in COMMONROAD_PRESETS:
-        from swerve.vehicle.commonroad_presets import commonroad_vehicle
-
-        return commonroad_vehicle(name)
+    loader = _LOADERS.get(name)
+    if loader is not None:
+        return loader(name)
     raise ParameterError(
         f"vehicle preset must be one of {', '.join(preset_names())}, got {name!r}"
     )

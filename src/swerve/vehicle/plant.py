@@ -14,8 +14,9 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from swerve.errors import ParameterError, check_range
+from swerve.units import G
 from swerve.vehicle.actuator import ActuatorParams, BrakeParams
-from swerve.vehicle.params import G, VehicleParams
+from swerve.vehicle.params import VehicleParams
 
 # Output layout of ``Plant.out``.
 X, Y, PSI, VX, VY, R, DELTA, DELTA_RATE, AX, AY, LIMITED, DELTA_RATE_PEAK, DELTA_DES = range(13)

@@ -23,8 +23,18 @@ import math
 import numpy as np
 from numba import njit
 
+from swerve.units import G
 from swerve.vehicle.actuator import ActuatorParams, BrakeParams
-from swerve.vehicle.params import G, VehicleParams
+from swerve.vehicle.delay import delay_steps
+from swerve.vehicle.kernels import (
+    brake_ramp,
+    brake_target,
+    clip_command,
+    delay_push,
+    limit_state,
+    steer_accel,
+)
+from swerve.vehicle.params import VehicleParams
 from swerve.vehicle.plant import N_OUT, Plant
 
 # parameter vector layout for the compiled kernel
@@ -49,7 +59,7 @@ def _deriv(s, d_des, a_b, p, ds):
     # steering actuator (eq. 5, delay handled by the caller)
     w = p[_W]
     ds[6] = dd
-    ds[7] = w * w * (d_des - d) - 2.0 * p[_Z] * w * dd
+    ds[7] = steer_accel(d_des, d, dd, w, p[_Z])
     # loads with longitudinal transfer (a_x = -a_b)
     fzf = m * G * lr / L + m * a_b * h / L
     fzr = m * G * lf / L - m * a_b * h / L
@@ -100,45 +110,25 @@ def _deriv(s, d_des, a_b, p, ds):
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _advance(s, p, buf, bi, delta_cmd, n, dt, t0, t_req, decel_cmd, out):
     """n RK4 steps of dt; returns the new ring-buffer index. Fills ``out``."""
-    nbuf = buf.shape[0]
     dmax, rmax = p[_DMAX], p[_RMAX]
     k1 = np.empty(8)
     k2 = np.empty(8)
     k3 = np.empty(8)
     k4 = np.empty(8)
     tmp = np.empty(8)
-    limited = 0.0
     rate_peak = 0.0
-    cmd = delta_cmd
-    if cmd > dmax:
-        cmd = dmax
-        limited = 1.0
-    elif cmd < -dmax:
-        cmd = -dmax
-        limited = 1.0
-    a_lim = p[_MU] * G
-    if decel_cmd < a_lim:
-        a_lim = decel_cmd
+    cmd, limited = clip_command(delta_cmd, dmax)
+    a_lim = brake_target(decel_cmd, p[_MU])
     d_des = cmd
     a_b = 0.0
     ax = 0.0
     ay = 0.0
     for k in range(n):
-        # delay line: exact, at the plant step
-        if nbuf > 0:
-            d_des = buf[bi]
-            buf[bi] = cmd
-            bi += 1
-            if bi == nbuf:
-                bi = 0
+        d_des, bi = delay_push(buf, bi, cmd)  # the exact delay, at the plant step
         t = t0 + k * dt
         a_b = 0.0
         if t_req >= 0.0:
-            tau = t + 0.5 * dt - t_req - p[_TB]
-            if tau > 0.0:
-                a_b = p[_JB] * tau
-                if a_b > a_lim:
-                    a_b = a_lim
+            a_b = brake_ramp(t + 0.5 * dt - t_req, p[_TB], p[_JB], a_lim)
         _deriv(s, d_des, a_b, p, k1)
         for i in range(8):
             tmp[i] = s[i] + 0.5 * dt * k1[i]
@@ -153,23 +143,9 @@ def _advance(s, p, buf, bi, delta_cmd, n, dt, t0, t_req, decel_cmd, out):
             s[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         if s[3] < 0.0:
             s[3] = 0.0
-        # actuator limits: rate, then angle (no push beyond the stop)
-        if s[7] > rmax:
-            s[7] = rmax
-            limited = 1.0
-        elif s[7] < -rmax:
-            s[7] = -rmax
-            limited = 1.0
-        if s[6] > dmax:
-            s[6] = dmax
-            if s[7] > 0.0:
-                s[7] = 0.0
-            limited = 1.0
-        elif s[6] < -dmax:
-            s[6] = -dmax
-            if s[7] < 0.0:
-                s[7] = 0.0
-            limited = 1.0
+        s[6], s[7], lim = limit_state(s[6], s[7], dmax, rmax)  # rate, then angle
+        if lim > limited:
+            limited = lim
         if abs(s[7]) > rate_peak:
             rate_peak = abs(s[7])
         # flush decaying lateral states before they turn subnormal (a 10x slower FPU path)
@@ -201,10 +177,7 @@ class SingleTrackPlant(Plant):
         brake: BrakeParams | None = None,
     ) -> None:
         super().__init__(vehicle, actuator, mu, dt, brake)
-        from swerve.vehicle.actuator import DelayLine
-
-        n_delay = DelayLine(self.actuator.delay_s, self.dt).n  # validates the step multiple
-        self._buf = np.zeros(n_delay)
+        self._buf = np.zeros(delay_steps(self.actuator.delay_s, self.dt))
         self._bi = 0
         C = vehicle.tyre_C
         a = self.actuator

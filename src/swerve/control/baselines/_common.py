@@ -52,7 +52,7 @@ def steer_lag(vehicle: VehicleParams, actuator: ActuatorParams, v: float, mu: fl
     b1 = B[1, 0]
     b0 = B[0, 0] * A[1, 0] - B[1, 0] * A[0, 0]
     yaw = a1 / a0 - b1 / b0
-    return float(actuator.delay_s + 2.0 * actuator.damping / actuator.omega + yaw)
+    return float(actuator.lag_s + yaw)
 
 
 def _zoh(A: np.ndarray, B: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -68,15 +68,13 @@ def _zoh(A: np.ndarray, B: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray
 def actuated_error_model(vehicle: VehicleParams, actuator: ActuatorParams, v: float, mu: float):
     """Continuous (A, B, E): states (beta, r, dpsi, e_cg, delta_w, delta_w'), input delta_des."""
     Ae, Be, _ = error_model_matrices(vehicle, v, mu)
-    w, z = actuator.omega, actuator.damping
+    Aa, Ba = actuator.matrices()  # the actuator's second-order part (eq. 5)
     A = np.zeros((6, 6))
     A[:4, :4] = Ae
     A[:4, 4] = Be[:, 0]
-    A[4, 5] = 1.0
-    A[5, 4] = -w * w
-    A[5, 5] = -2.0 * z * w
+    A[4:, 4:] = Aa
     B = np.zeros(6)
-    B[5] = w * w
+    B[4:] = Ba[:, 0]
     E = np.zeros(6)
     E[:4] = Be[:, 1]
     return A, B, E

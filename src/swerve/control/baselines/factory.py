@@ -35,18 +35,20 @@ def check_name(name: str) -> str:
 
 
 def resolve_gains(name: str, vehicle, actuator, mu: float, tuned) -> dict:
-    """Gains for ``name``: DEFAULT_GAINS (None), tune() (True), none (False) or the dict."""
-    from swerve.control.baselines import tuning
+    """Gains for ``name``: DEFAULT_GAINS (None), none (False) or the dict (tuned gains come
+    from :func:`swerve.experiments.tuning.tune`, an experiment above the controllers)."""
+    from swerve.control.baselines.gains import DEFAULT_GAINS
 
     if tuned is None:
-        return dict(tuning.DEFAULT_GAINS.get(name, {}))
+        return dict(DEFAULT_GAINS.get(name, {}))
     if tuned is True:
-        return tuning.tune(name, vehicle, actuator, mu)
+        raise ParameterError("tuned=True: tune with swerve.experiments.tuning.tune(name, "
+                             "vehicle, actuator, mu) and pass the gains it returns")
     if tuned is False:
         return {}
     if isinstance(tuned, dict):
         return dict(tuned)
-    raise ParameterError(f"tuned must be None, True, False or a dict of gains, got {tuned!r}")
+    raise ParameterError(f"tuned must be None, False or a dict of gains, got {tuned!r}")
 
 
 def make_controller(name: str, vehicle, actuator=None, v: float = 25.0, mu: float = 1.0,

@@ -4,9 +4,10 @@ A design (``design_cpc``: ~1-3 s) is a pure function of its inputs and immutable
 sweep point, validation row and campaign worker at one speed and friction can share it. In a
 process the last MAX_KEPT are kept; with the environment variable ``SWERVE_DESIGN_CACHE`` set
 to a folder they are also pickled there, named by a hash of the inputs and of the design code
-itself (``swerve/control/design`` and ``swerve/vehicle``: a changed design method never reads a
-stale design), written atomically so that parallel processes can share the folder (the test
-suite's workers do).
+itself (every module of ``swerve/control/design`` and ``swerve/vehicle`` and
+``swerve/units.py``, see CODE_PATHS: a changed design method never reads a stale design),
+written atomically so that parallel processes can share the folder (the test suite's workers
+do).
 """
 
 from __future__ import annotations
@@ -26,18 +27,38 @@ MAX_KEPT = 256
 _MEMORY: dict[tuple, object] = {}
 _CODE: str | None = None
 
+CODE_PATHS = ("control/design", "vehicle", "units.py")
+"""The sources a design depends on, under ``swerve/``: every ``*.py`` in these folders
+(subfolders too: each design-step module counts, yaw_loop, preview, lateral_loop, cpc_design,
+...) and these files."""
+
+
+def _code_files(root: Path) -> list[Path]:
+    """The design's source files under ``root`` (``.../swerve``), in a fixed order."""
+    files: list[Path] = []
+    for name in CODE_PATHS:
+        p = root / name
+        if p.is_dir():
+            files.extend(sorted(p.rglob("*.py")))
+        elif p.is_file():
+            files.append(p)
+    return files
+
+
+def code_digest(root: Path) -> str:
+    """Hash of the design's sources under ``root`` (``.../swerve``): their paths and bytes."""
+    h = hashlib.sha256()
+    for f in _code_files(root):
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
 
 def _code_hash() -> str:
-    """Hash of the sources a design depends on."""
+    """Hash of the sources a design depends on (this installation's, computed once)."""
     global _CODE
     if _CODE is None:
-        root = Path(__file__).resolve().parents[2]  # .../swerve
-        h = hashlib.sha256()
-        for folder in ("control/design", "vehicle"):
-            for f in sorted((root / folder).glob("*.py")):
-                h.update(f.name.encode())
-                h.update(f.read_bytes())
-        _CODE = h.hexdigest()[:16]
+        _CODE = code_digest(Path(__file__).resolve().parents[2])  # .../swerve
     return _CODE
 
 
@@ -74,4 +95,4 @@ def cached(kind: str, key: tuple, compute: Callable[[], object]):
     return out
 
 
-__all__ = ["ENV", "MAX_KEPT", "cached"]
+__all__ = ["CODE_PATHS", "ENV", "MAX_KEPT", "cached", "code_digest"]

@@ -18,6 +18,8 @@ from scipy.optimize import brentq
 from swerve.vehicle.linear import single_track_matrices
 from swerve.vehicle.params import VehicleParams
 
+TWO_PI = 2.0 * math.pi
+"""2 pi: rad/s per Hz."""
 F_MIN_HZ = 0.01
 F_MAX_HZ = 50.0
 N_GRID = 2000

@@ -1,8 +1,8 @@
 """The design of the ``lqr-preview`` tracker: the LQ preview controller, speed-scheduled.
 
-The paper's CPC (:mod:`swerve.control.design.cpc`) builds its steering through the yaw loop's
-lag: on the paper's limit manoeuvre it leaves 0.18 m of error, on the wide bend at 85 km/h
-0.27 m, and on the double lane change more than the look-ahead baseline. The LQ preview law
+The paper's CPC (:mod:`swerve.control.design.cpc_design`) builds its steering through the yaw
+loop's lag: on the paper's limit manoeuvre it leaves 0.18 m of error, on the wide bend at
+85 km/h 0.27 m, and on the double lane change more than the look-ahead baseline. The LQ preview law
 (Tomizuka 1976; :mod:`swerve.control.baselines.lqr`) on the same single-track error model
 (eq. 4) with the same actuator (eq. 5, its dead time as input-delay states) meets the paper's
 claims on every speed tried (``swerve validate``) on the design's own car, but is far less

@@ -12,25 +12,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from swerve.control.design.cpc import (
-    LAG_CORNER,
-    TWO_PI,
-    CPCDesign,
-    analyse,
-    as_actuator,
-    as_vehicle,
-    check_mu,
-    check_speed,
-    design_cpc,
-    input_summary,
-    lateral_summary,
-    preview_bandwidth,
-    preview_summary,
-    yaw_summary,
-)
-from swerve.control.design.frequency import GRID_HZ
+from swerve.control.design.cpc_design import CPCDesign, analyse, design_cpc
+from swerve.control.design.frequency import GRID_HZ, TWO_PI
+from swerve.control.design.inputs import as_actuator, as_vehicle, check_mu, check_speed
+from swerve.control.design.lateral_loop import input_summary, lateral_summary
+from swerve.control.design.preview import preview_bandwidth, preview_summary
 from swerve.control.design.specs import CPCSpecs
+from swerve.control.design.yaw_loop import LAG_CORNER, yaw_summary
 from swerve.errors import DesignError
+from swerve.units import kmh_to_mps, mps_to_kmh
 
 SPEEDS_KMH = tuple(float(x) for x in range(50, 131, 10))
 """Fig. 5's speed range, 50-130 km/h."""
@@ -62,16 +52,16 @@ def speed_sensitivity(design: CPCDesign, speeds_kmh: Sequence[float] = SPEEDS_KM
                       redesign: bool = True) -> dict:
     """Fig. 5 study: the fixed design (K_e by eq. 11) at each speed, and a design per speed."""
     sp = np.asarray(speeds_kmh, dtype=float)
-    fixed = [analyse(design, v=x / 3.6) for x in sp]
+    fixed = [analyse(design, v=kmh_to_mps(x)) for x in sp]
     f = _collect(fixed)
     f["T_r_s"] = np.full(sp.shape, design.T_r)
     f["valid_bandwidth_hz"] = np.array([a["preview"]["valid_bandwidth_hz"] for a in fixed])
     f["T_r_refit_s"] = np.array([a["preview"]["T_r_refit_s"] for a in fixed])
     f["valid_bandwidth_refit_hz"] = np.array(
         [a["preview"]["valid_bandwidth_refit_hz"] for a in fixed])
-    out = {"speeds_kmh": sp, "design_speed_kmh": design.v * 3.6, "mu": design.mu, "fixed": f}
+    out = {"speeds_kmh": sp, "design_speed_kmh": mps_to_kmh(design.v), "mu": design.mu, "fixed": f}
     if redesign:
-        ds = [design_cpc(design.vehicle, design.actuator, x / 3.6, design.mu, design.specs)
+        ds = [design_cpc(design.vehicle, design.actuator, kmh_to_mps(x), design.mu, design.specs)
               for x in sp]
         r = _collect([{"yaw_loop": d.yaw_loop, "lateral_loop": d.lateral_loop,
                        "input_loop": d.input_loop} for d in ds])
@@ -90,7 +80,7 @@ def preview_responses(design: CPCDesign, speeds_kmh: Sequence[float] = SPEEDS_KM
     f = GRID_HZ if f_hz is None else np.asarray(f_hz, dtype=float)
     w = TWO_PI * f
     s = 1j * w
-    g = np.array([design.loops(v=x / 3.6).preview_ratio(w) / s**2 for x in speeds_kmh])
+    g = np.array([design.loops(v=kmh_to_mps(x)).preview_ratio(w) / s**2 for x in speeds_kmh])
     return {"f_hz": f, "speeds_kmh": np.asarray(speeds_kmh, dtype=float), "G_cl_over_v2": g,
             "double_integrator": 1.0 / s**2, "delay_model": np.exp(-s * design.T_r) / s**2,
             "T_r_s": design.T_r}
@@ -108,7 +98,7 @@ def friction_sensitivity(design: CPCDesign, mus: Sequence[float] = MUS,
     out.update({
         "mus": m,
         "design_mu": design.mu,
-        "speed_kmh": design.v * 3.6,
+        "speed_kmh": mps_to_kmh(design.v),
         "f_hz": f,
         "e_per_rref": np.array([lp.error_per_rref(w) for lp in loops]),
         "e_per_rho": np.array([lp.error_per_rho(w, design.T_r, both=True) for lp in loops]),
@@ -166,7 +156,7 @@ class GainSchedule:
               "f_p")
 
     def __init__(self, vehicle, actuator=None,
-                 speeds: Sequence[float] = tuple(x / 3.6 for x in (30, 60, 90, 120, 160)),
+                 speeds: Sequence[float] = tuple(kmh_to_mps(x) for x in (30, 60, 90, 120, 160)),
                  mus: Sequence[float] = (0.3, 0.6, 1.0), specs: CPCSpecs | None = None) -> None:
         self.vehicle = as_vehicle(vehicle)
         self.actuator = as_actuator(actuator)
@@ -223,7 +213,7 @@ class GainSchedule:
             ps["evaluated_valid_bandwidth_hz"] = math.nan
         notes = [
             f"gains interpolated (bilinear in v, mu) from a GainSchedule over "
-            f"{self.speeds[0] * 3.6:.0f}-{self.speeds[-1] * 3.6:.0f} km/h x mu "
+            f"{mps_to_kmh(self.speeds[0]):.0f}-{mps_to_kmh(self.speeds[-1]):.0f} km/h x mu "
             f"{self.mus[0]:g}-{self.mus[-1]:g}"
             + (" (clamped to the grid)" if g["clamped"] else "")
         ]

@@ -22,7 +22,7 @@ class CPCSpecs:
     lead: bool = False  # add a lead (s/z + 1)/(s/p + 1) in series with R_r
     lag: bool = True  # also try a low-frequency boost (lag, p < z) in series (see design_cpc)
     # tracking a curvature sine at 0.5 f_bw with the preview must leave less than this fraction
-    # of the error without preview (issue 3's bar; a boost is chosen to meet it where it can)
+    # of the error without preview (the preview's quality bar; a boost is chosen to meet it)
     half_band_error_ratio: float = 0.10
     fit_band_hz: tuple[float, float | None] = (0.05, None)  # T_r fit band; None = f_bw (iterated)
     # f_bw may not exceed this yaw-loop frequency: "crossover" (default), "bandwidth" (-3 dB of

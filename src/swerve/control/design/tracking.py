@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from swerve.vehicle.params import G
+from swerve.units import G
 
 DT = 0.01
 """Sample step [s] of the prediction (the control step)."""

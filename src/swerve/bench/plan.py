@@ -1,0 +1,101 @@
+"""Planner benchmark: full plans (detection to chosen manoeuvre) over random threat scenarios."""
+
+from __future__ import annotations
+
+import gc
+import time
+
+import numpy as np
+
+from swerve.planning.planner import plan
+from swerve.planning.types import EgoState, Obstacle, PlannerConfig, RoadLimits
+from swerve.planning.verdict import NoThreat
+from swerve.units import kmh_to_mps
+
+
+def random_scenario(rng: np.random.Generator, *, n_obstacles: int | None = None,
+                    curvature: bool = True, initial_state: bool = True):
+    """A random threat scenario (ego, road, obstacles, config); obstacle 0 is on the path."""
+    # Speed 30-150 km/h, mu 0.2-1, T_min 0.8-2 s, T_r 0.1-0.3 s, road 1-3 lanes either side,
+    # obstacles 0.5-6 m long, 0.5-2.5 m wide, 5-120 m ahead, static or moving (oncoming to
+    # nearly the ego's speed, lateral -2..2 m/s), some with a heading.
+    v = kmh_to_mps(rng.uniform(30.0, 150.0))
+    L_e = rng.uniform(3.8, 5.2)
+    W_e = rng.uniform(1.6, 2.0)
+    right = -rng.uniform(0.5 * W_e + 0.2, 2.5)
+    left = rng.uniform(0.5 * W_e + 0.2, 9.0)
+    kappa = 0.0
+    mu = rng.uniform(0.2, 1.0)
+    cfg = PlannerConfig(mu=mu, T_min=rng.uniform(0.8, 2.0), T_r=rng.uniform(0.1, 0.3))
+    if curvature and rng.random() < 0.3:
+        kappa = rng.uniform(-0.4, 0.4) * cfg.rho_max(v)
+    y0 = float(np.clip(rng.uniform(-0.3, 0.3), right + 0.5 * W_e, left - 0.5 * W_e))
+    psi0 = rho0 = 0.0
+    if initial_state and rng.random() < 0.3:
+        psi0 = rng.uniform(-0.02, 0.02)
+        rho0 = kappa + rng.uniform(-0.3, 0.3) * cfg.rho_max(v)
+    ego = EgoState(v=v, y=y0, psi=psi0, rho=rho0, length=L_e, width=W_e)
+    road = RoadLimits(left=left, right=right, curvature=kappa)
+    n = int(rng.integers(1, 4)) if n_obstacles is None else n_obstacles
+    obs = []
+    for j in range(n):
+        L = rng.uniform(0.5, 6.0)
+        W = rng.uniform(0.5, 2.5)
+        gap = rng.uniform(5.0, 120.0)
+        u = rng.random()
+        vx = 0.0 if u < 0.4 else (rng.uniform(-5.0, v - 1.0) if j == 0 else
+                                  rng.uniform(-5.0, v + 5.0))
+        vy = 0.0 if rng.random() < 0.4 else rng.uniform(-2.0, 2.0)
+        heading = 0.0 if rng.random() < 0.7 else rng.uniform(-0.4, 0.4)
+        o = Obstacle(gap, 0.0, L, W, vx, vy, heading, id=j)
+        Lb, Wb = o.bbox
+        if j == 0:  # on the straight path at some time of its collision window
+            dv = v - vx
+            t_s, t_e = gap / dv, (gap + Lb + L_e) / dv
+            t = rng.uniform(t_s, t_e)
+            y = y0 - vy * t + rng.uniform(-0.9, 0.9) * 0.5 * (Wb + W_e)
+        else:
+            y = rng.uniform(right - 2.0, left + 2.0)
+        obs.append(Obstacle(gap, y, L, W, vx, vy, heading, id=j))
+    return ego, road, obs, cfg
+
+
+def threat_scenarios(n: int, seed: int = 0, **kw) -> list:
+    """n random scenarios, each one a threat (the collision check triggers)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        sc = random_scenario(rng, **kw)
+        if not isinstance(plan(*sc), NoThreat):
+            out.append(sc)
+    return out
+
+
+def bench_plan(n: int = 10000, seed: int = 0) -> dict:
+    """Time full plans (Algorithm 1 included, default steps) over n random threat scenarios."""
+    scenarios = threat_scenarios(n, seed)
+    for sc in scenarios[:50]:  # warm-up (numba's cache loads on first call)
+        plan(*sc)
+    times = np.empty(len(scenarios))
+    clock = time.perf_counter_ns
+    # what a real-time loop does after its set-up: the long-lived objects (here the 10 000
+    # scenarios) leave the collector's view, so no full collection lands in a cycle
+    gc.collect()
+    gc.freeze()
+    try:
+        for i, sc in enumerate(scenarios):
+            t = clock()
+            plan(*sc)
+            times[i] = clock() - t
+    finally:
+        gc.unfreeze()
+    us = times / 1000.0
+    return {"plans": len(scenarios), "median_us": float(np.median(us)),
+            "p99_us": float(np.percentile(us, 99)), "max_us": float(us.max()),
+            "batch_plans_per_s": None}
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import json
+
+    print(json.dumps(bench_plan(), indent=1))

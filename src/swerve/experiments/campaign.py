@@ -1,0 +1,553 @@
+"""``swerve campaign CAMPAIGN.toml``: a scenario over many axes, on a Dask cluster, streamed.
+
+A campaign file names a scenario (built-in name, TOML path or CommonRoad XML) and axes, each a
+list or ``"START:STOP:STEP"``; the points are their Cartesian product, each a full closed-loop
+run judged like ``swerve run`` (without the drivability checker unless ``oracles``)::
+
+    [campaign]
+    scenario = "paper-scenario-1"
+    plant = "single-track"            # default: the scenario's
+    [axes]                            # an axis left out keeps the scenario's value
+    speed_kmh = "50:130:20"
+    gap_m = [20, 40, 60]
+    mu = [0.5, 0.9]                   # the road's
+    design_mu = [0.9]                 # what the controller and the planner were designed for
+    actuator_delay_s = [0.06, 0.16]   # the car's (the design keeps the scenario's)
+    gyro_bias_radps = [0.0, 0.01]
+    seed = "0:4:1"
+
+The axes (:data:`AXES`): ``speed_kmh``, ``gap_m`` (the first obstacle's), ``mu`` (the road's),
+``design_mu``, ``obstacle_lateral_speed_mps`` and ``detection_delay_s`` (the first
+obstacle's; TOML scenarios), ``actuator_delay_s``, ``actuator_hz`` and ``stiffness_scale`` (the
+car's against the design's), ``gyro_bias_radps``, ``position_noise_m``, ``track_dropout``,
+``track_jitter_m`` (seeded by ``seed``: :class:`swerve.sim.perturb.Perturbation`) and
+``plant``. A point's design is for its own speed and friction unless ``design_mu`` says
+otherwise; designs are computed once per distinct design point, on the cluster, and shared.
+
+Execution: Dask distributed, an in-process ``LocalCluster`` of ``workers`` processes by
+default, or an existing cluster (``scheduler`` = ``tcp://HOST:PORT``). Points run in chunks
+(``chunk_size``, one design each); each finished chunk is appended to the Parquet dataset
+``rows/`` (pyarrow: one ``part-*.parquet`` per chunk, written whole then renamed), so a re-run of
+an interrupted campaign skips the points already there (by ``point_key``), and memory holds a
+chunk, not the grid. ``campaign.json`` (points, done, counts, wall time, the file, the swerve
+version) and ``campaign.html`` (counts, an outcome map over the first two varied axes) are
+written at the end. The rows carry the axes' values and ``swerve sweep``'s row columns.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import itertools
+import json
+import math
+import os
+import time
+import tomllib
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from swerve.errors import ScenarioError, SwerveError
+from swerve.experiments.sweep import OUTCOMES, ROW_KEYS, check_source, parse_values
+from swerve.units import kmh_to_mps, mps_to_kmh
+
+AXES = ("speed_kmh", "gap_m", "mu", "design_mu", "obstacle_lateral_speed_mps",
+        "detection_delay_s", "actuator_delay_s", "actuator_hz", "stiffness_scale",
+        "gyro_bias_radps", "position_noise_m", "track_dropout", "track_jitter_m", "seed",
+        "plant")
+"""Campaign axes, in the order points are enumerated."""
+TOML_ONLY = ("obstacle_lateral_speed_mps", "detection_delay_s")
+"""Axes that change a TOML scenario's first obstacle (a CommonRoad point injects its own)."""
+CAMPAIGN_KEYS = ("scenario", "plant", "name", "chunk_size")
+DEFAULT_CHUNK = 8
+MAX_POINTS = 10_000_000
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A parsed campaign file: the scenario, the plant override and the axes' values."""
+
+    scenario: str
+    plant: str | None
+    axes: dict[str, tuple]
+    chunk_size: int = DEFAULT_CHUNK
+    name: str = ""
+    text: str = ""
+
+    def points(self):
+        """Every point (an axis -> value dict), in a fixed order."""
+        names = list(self.axes)
+        for values in itertools.product(*(self.axes[n] for n in names)):
+            yield dict(zip(names, values, strict=True))
+
+    @property
+    def n_points(self) -> int:
+        return math.prod(len(v) for v in self.axes.values()) if self.axes else 1
+
+
+def point_key(point: dict) -> str:
+    """A stable id of a point (its axes' values): what a resumed campaign skips by."""
+    return hashlib.sha1(json.dumps(point, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def load_campaign(path: str | os.PathLike) -> Campaign:
+    """Parse and check a campaign file; ScenarioError naming the key on bad input."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+        d = tomllib.loads(text)
+    except FileNotFoundError:
+        raise ScenarioError(f"{p}: no such campaign file") from None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        raise ScenarioError(f"{p}: not a TOML campaign file: {e}") from None
+    unknown = set(d) - {"campaign", "axes"}
+    if unknown:
+        raise ScenarioError(f"{p}: unknown table(s) {', '.join(sorted(unknown))} (a campaign "
+                            f"has [campaign] and [axes])")
+    c = d.get("campaign")
+    if not isinstance(c, dict) or "scenario" not in c:
+        raise ScenarioError(f"{p}: [campaign] scenario is required")
+    bad = set(c) - set(CAMPAIGN_KEYS)
+    if bad:
+        raise ScenarioError(f"{p}: unknown key campaign.{sorted(bad)[0]} (known: "
+                            f"{', '.join(CAMPAIGN_KEYS)})")
+    source = str(c["scenario"])
+    if not Path(source).is_absolute() and (p.parent / source).exists():
+        source = str(p.parent / source)
+    check_source(source)
+    from swerve.vehicle import PLANTS
+
+    plant = c.get("plant")
+    if plant is not None and plant not in PLANTS:
+        raise ScenarioError(f"{p}: campaign.plant must be one of {', '.join(PLANTS)}, got "
+                            f"{plant!r}")
+    chunk = c.get("chunk_size", DEFAULT_CHUNK)
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or not 1 <= chunk <= 10_000:
+        raise ScenarioError(f"{p}: campaign.chunk_size must be an int in [1, 10000], got "
+                            f"{chunk!r}")
+    axes_in = d.get("axes", {})
+    if not isinstance(axes_in, dict):
+        raise ScenarioError(f"{p}: [axes] must be a table")
+    axes = {}
+    for k in axes_in:
+        if k not in AXES:
+            raise ScenarioError(f"{p}: unknown axis axes.{k} (known: {', '.join(AXES)})")
+    is_xml = source.lower().endswith(".xml")
+    for k in AXES:  # enumerated in AXES order, whatever the file's
+        if k not in axes_in:
+            continue
+        axes[k] = _axis(p, k, axes_in[k])
+        if is_xml and k in TOML_ONLY:
+            raise ScenarioError(f"{p}: axes.{k} changes a TOML scenario's first obstacle; a "
+                                f"CommonRoad point injects a static one")
+    camp = Campaign(scenario=source, plant=plant, axes=axes, chunk_size=chunk,
+                    name=str(c.get("name") or p.stem), text=text)
+    if camp.n_points > MAX_POINTS:
+        raise ScenarioError(f"{p}: {camp.n_points} points, more than {MAX_POINTS}")
+    return camp
+
+
+_RANGES = {"speed_kmh": (5.0, 250.0), "gap_m": (0.0, 1000.0), "mu": (0.05, 1.5),
+           "design_mu": (0.05, 1.5), "obstacle_lateral_speed_mps": (-20.0, 20.0),
+           "detection_delay_s": (0.0, 60.0), "actuator_delay_s": (0.0, 1.0),
+           "actuator_hz": (0.1, 100.0), "stiffness_scale": (0.2, 5.0),
+           "gyro_bias_radps": (-1.0, 1.0), "position_noise_m": (0.0, 10.0),
+           "track_dropout": (0.0, 1.0), "track_jitter_m": (0.0, 10.0), "seed": (0, 2**31)}
+
+
+def _axis(p: Path, k: str, raw) -> tuple:
+    name = f"axes.{k}"
+    if k == "plant":
+        from swerve.vehicle import PLANTS
+
+        vals = [raw] if isinstance(raw, str) else raw
+        if not isinstance(vals, list) or not vals or any(v not in PLANTS for v in vals):
+            raise ScenarioError(f"{p}: {name} must be plant names ({', '.join(PLANTS)}), got "
+                                f"{raw!r}")
+        return tuple(vals)
+    lo, hi = _RANGES[k]
+    if isinstance(raw, str):
+        try:
+            vals = parse_values(raw, name, lo, hi)
+        except ScenarioError as e:
+            raise ScenarioError(f"{p}: {e}") from None
+    else:
+        vals = raw if isinstance(raw, list) else [raw]
+        if not vals or any(isinstance(v, bool) or not isinstance(v, int | float) for v in vals):
+            raise ScenarioError(f"{p}: {name} must be a list of numbers or "
+                                f"\"START:STOP:STEP\", got {raw!r}")
+        if len(set(vals)) != len(vals):
+            raise ScenarioError(f"{p}: {name} repeats a value: {raw!r}")
+    for v in vals:
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise ScenarioError(f"{p}: {name} values must be in [{lo:g}, {hi:g}], got {v!r}")
+    if k == "seed":
+        if any(v != int(v) for v in vals):
+            raise ScenarioError(f"{p}: {name} values must be integers, got {list(vals)!r}")
+        return tuple(int(v) for v in vals)
+    return tuple(float(v) for v in vals)
+
+
+# ---------------------------------------------------------------------------------- points
+def _design_key(source: str, point: dict) -> tuple:
+    """What a point's design depends on: the speed and the friction designed for."""
+    sc = _base(source)
+    v = point.get("speed_kmh", sc[0])
+    mu = point.get("design_mu", point.get("mu", sc[1]))
+    return (round(float(v), 9), round(float(mu), 9))
+
+
+@functools.lru_cache(maxsize=64)
+def _base(source: str) -> tuple[float, float, float]:
+    """(speed_kmh, friction, first obstacle gap) of the scenario as it stands."""
+    if source.lower().endswith(".xml"):
+        from swerve.scenarios.commonroad_import import load_commonroad
+
+        case = load_commonroad(source)
+        return (mps_to_kmh(case.v0), case.scenario.road.friction, 40.0)
+    from swerve.scenarios.builtin import load
+
+    sc = load(source)
+    gap = sc.obstacle[0].x_m if sc.obstacle else 40.0
+    return (sc.ego.speed_kmh, sc.road.friction, gap)
+
+
+def design_for(source: str, key: tuple):
+    """The CPC design of a design point (speed [km/h], friction designed for)."""
+    from swerve.control.design import design_cpc
+    from swerve.vehicle.actuator import ActuatorParams
+
+    sc = _scenario(source)
+    act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
+    return design_cpc(sc.vehicle.params(), act, v=kmh_to_mps(key[0]), mu=key[1])
+
+
+@functools.lru_cache(maxsize=64)
+def _scenario(source: str):
+    if source.lower().endswith(".xml"):
+        from swerve.scenarios.commonroad_import import load_commonroad
+
+        return load_commonroad(source).scenario
+    from swerve.scenarios.builtin import load
+
+    return load(source)
+
+
+def _case(source: str, point: dict):
+    from swerve.experiments.sweep import point_case
+
+    v0, mu0, gap0 = _base(source)
+    v = float(point.get("speed_kmh", v0))
+    mu = float(point.get("mu", mu0))
+    gap = float(point.get("gap_m", gap0))
+    case = point_case(source, v, gap, mu)
+    lat = point.get("obstacle_lateral_speed_mps")
+    delay = point.get("detection_delay_s")
+    if lat is None and delay is None:
+        return case
+    import dataclasses
+
+    from swerve.experiments.run import case_from_scenario
+    from swerve.scenarios.schema import Scenario
+
+    d = case.scenario.model_dump()
+    first = d["obstacle"][0]
+    if lat is not None:
+        first["lateral_speed_mps"] = float(lat)
+    if delay is not None:
+        first["detected_at_s"] = first["detected_at_s"] + float(delay)
+        d["scenario"]["duration_s"] = min(d["scenario"]["duration_s"] + float(delay), 600.0)
+    new = case_from_scenario(Scenario.model_validate(d))
+    return dataclasses.replace(new, stop_when_passed=new.tracks[0].id)
+
+
+def run_point(source: str, point: dict, design, plant: str | None, oracles: bool) -> dict:
+    """One closed-loop point, judged like ``swerve run``: its row (the axes' values, the
+    ``swerve sweep`` row columns, ``point_key``)."""
+    from swerve.experiments.run import run_case
+    from swerve.experiments.sweep import _row
+    from swerve.sim.perturb import Perturbation
+    from swerve.vehicle.actuator import ActuatorParams
+
+    v0, mu0, gap0 = _base(source)
+    v = float(point.get("speed_kmh", v0))
+    mu = float(point.get("mu", mu0))
+    gap = float(point.get("gap_m", gap0))
+    try:
+        case = _case(source, point)
+        sc = case.scenario
+        act = None
+        if "actuator_delay_s" in point or "actuator_hz" in point:
+            act = ActuatorParams(point.get("actuator_hz", sc.actuator.natural_freq_hz),
+                                 sc.actuator.damping,
+                                 point.get("actuator_delay_s", sc.actuator.delay_s))
+        pert = Perturbation(actuator=act, stiffness_scale=point.get("stiffness_scale", 1.0),
+                            gyro_bias=point.get("gyro_bias_radps", 0.0),
+                            position_noise=point.get("position_noise_m", 0.0),
+                            track_dropout=point.get("track_dropout", 0.0),
+                            track_jitter=point.get("track_jitter_m", 0.0),
+                            seed=int(point.get("seed", 0)))
+        run = run_case(case, point.get("plant", plant), oracles=oracles, design=design,
+                       perturb=pert)
+        row = _row(v, gap, mu, run.summary)
+        o = run.summary.get("oracles") or {}
+        row["oracles_agree"] = o.get("agree") if oracles else None
+    except SwerveError as e:  # a point that cannot be represented: a refusal is a result
+        row = _row(v, gap, mu, None, str(e))
+        row["oracles_agree"] = None
+    for k, x in point.items():
+        row[k] = x
+    row["point_key"] = point_key(point)
+    return row
+
+
+def run_chunk(source: str, points: list[dict], design, plant, oracles: bool) -> list[dict]:
+    """A chunk of points sharing one design."""
+    return [run_point(source, p, design, plant, oracles) for p in points]
+
+
+# ---------------------------------------------------------------------------------- storage
+def done_keys(out: Path) -> set[str]:
+    """The ``point_key`` of every row already in ``out/rows``."""
+    rows = out / "rows"
+    if not rows.is_dir():
+        return set()
+    import pyarrow.parquet as pq
+
+    keys: set[str] = set()
+    for f in sorted(rows.glob("part-*.parquet")):
+        keys.update(pq.read_table(f, columns=["point_key"]).column(0).to_pylist())
+    return keys
+
+
+def _columns(camp: Campaign) -> list[str]:
+    return [*camp.axes, *(k for k in ROW_KEYS if k not in camp.axes), "oracles_agree",
+            "point_key"]
+
+
+def append_rows(out: Path, rows: list[dict], columns: list[str]) -> Path:
+    """Write one chunk's rows as a new part of the ``rows/`` dataset (whole, then renamed)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    d = out / "rows"
+    d.mkdir(parents=True, exist_ok=True)
+    table = pa.Table.from_pylist([{c: _cell(r.get(c)) for c in columns} for r in rows],
+                                 schema=_schema(columns))
+    name = f"part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet"
+    tmp = d / f".{name}.tmp"
+    pq.write_table(table, tmp)
+    os.replace(tmp, d / name)
+    return d / name
+
+
+_STR = {"outcome", "verdict", "side", "ended_by", "message", "point_key", "plant"}
+_INT = {"replans", "obstacles_not_passed", "seed"}
+_BOOL = {"oracles_agree"}
+
+
+def _schema(columns: list[str]):
+    import pyarrow as pa
+
+    def typ(c):
+        if c in _STR:
+            return pa.string()
+        if c in _INT:
+            return pa.int64()
+        if c in _BOOL:
+            return pa.bool_()
+        return pa.float64()
+
+    return pa.schema([(c, typ(c)) for c in columns])
+
+
+def _cell(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def read_rows(out: Path) -> list[dict]:
+    """Every row of ``out/rows`` (a campaign's summary streams them instead:
+    :func:`campaign_stats`)."""
+    import pyarrow.dataset as ds
+
+    if not (out / "rows").is_dir():
+        return []
+    return ds.dataset(out / "rows", format="parquet").to_table().to_pylist()
+
+
+SUMMARY_COLUMNS = ["outcome", "verdict", "min_clearance_m", "max_tracking_error_m",
+                   "last_point_to_steer_m"]
+"""The row columns the summary, its table and figures read (with the campaign's axes)."""
+
+
+# ---------------------------------------------------------------------------------- running
+@contextlib.contextmanager
+def _client(workers: int, scheduler: str | None):
+    """A Dask client: on an in-process LocalCluster of ``workers`` processes, or on the
+    cluster at ``scheduler``; closed (with the local cluster) on exit."""
+    from dask.distributed import Client, LocalCluster
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _by_design(source: str, points) -> dict[tuple, list[dict]]:
+    """The points grouped by their design point (one design each)."""
+    groups: dict[tuple, list[dict]] = {}
+    for p in points:
+        groups.setdefault(_design_key(source, p), []).append(p)
+    return groups
+
+
+def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str | None = None,
+                 oracles: bool = False,
+                 progress: Callable[[int, int], None] | None = None) -> dict:
+    """Run (or resume) a campaign into ``out``; the ``--json`` object."""
+    try:
+        from dask.distributed import as_completed
+    except ImportError as e:
+        raise ScenarioError(f"swerve campaign needs Dask distributed and pyarrow (pip install "
+                            f"'swerve[campaign]'): {e}") from None
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "campaign.toml").write_text(camp.text, encoding="utf-8")
+    done = done_keys(out)
+    columns = _columns(camp)
+    todo = [p for p in camp.points() if point_key(p) not in done]
+    total = camp.n_points
+    n_done = total - len(todo)
+    t0 = time.perf_counter()
+    if progress is not None:
+        progress(n_done, total)
+    if todo:
+        with _client(workers, scheduler) as client:
+            futures = []
+            for key, pts in _by_design(camp.scenario, todo).items():
+                design = client.submit(design_for, camp.scenario, key, pure=True)
+                for i in range(0, len(pts), camp.chunk_size):
+                    futures.append(client.submit(run_chunk, camp.scenario,
+                                                 pts[i:i + camp.chunk_size], design,
+                                                 camp.plant, oracles, pure=False))
+            for fut in as_completed(futures):
+                rows = fut.result()
+                append_rows(out, rows, columns)
+                n_done += len(rows)
+                if progress is not None:
+                    progress(n_done, total)
+                fut.release()
+    stats = campaign_stats(out, camp)
+    counts = {k: stats.counts.get(k, 0) for k in OUTCOMES}
+    res = {"points": total, "done": stats.done, "counts": counts,
+           "wall_time_s": time.perf_counter() - t0}
+    _write_summary(camp, out, res, stats, workers if scheduler is None else None, scheduler)
+    return res
+
+
+def campaign_stats(out: Path, camp: Campaign):
+    """The :class:`~swerve.report.campaign_stats.CampaignStats` of the rows in ``out`` that
+    are this campaign's points (every axis value one of its axis's; a folder may hold rows of
+    an earlier, other campaign), read batch by batch, only the summary's columns: memory is
+    bounded by the batch and the axes, not by the grid."""
+    import pyarrow.parquet as pq
+
+    from swerve.report.campaign_stats import CampaignStats
+
+    stats = CampaignStats(camp.axes, _scenario(camp.scenario).planner.safety_margin_m)
+    if not (out / "rows").is_dir():
+        return stats
+    # one part file at a time, closed after (a dataset object keeps every file's metadata:
+    # memory that grows with the number of chunks)
+    for f in sorted((out / "rows").glob("*.parquet")):
+        with pq.ParquetFile(f) as pf:
+            have = set(pf.schema_arrow.names)
+            cols = [c for c in dict.fromkeys(SUMMARY_COLUMNS + list(camp.axes)) if c in have]
+            allowed = {k: set(v) for k, v in camp.axes.items() if k in have}
+            for batch in pf.iter_batches(batch_size=STATS_BATCH, columns=cols,
+                                         use_threads=False):
+                stats.add(r for r in batch.to_pylist()
+                          if all(r[k] in vals for k, vals in allowed.items()))
+    return stats
+
+
+STATS_BATCH = 4096
+"""Rows the summary reads at a time."""
+
+
+def _write_summary(camp: Campaign, out: Path, res: dict, stats, workers, scheduler):
+    from swerve import __version__
+    from swerve.report.campaign_plots import (
+        plot_boundary,
+        plot_distributions,
+        plot_outcome_map,
+        write_campaign_html,
+    )
+
+    info = {**res, "scenario": camp.scenario, "plant": camp.plant, "name": camp.name,
+            "guarantees": stats.guarantees(),
+            "axes": {k: list(v) for k, v in camp.axes.items()}, "chunk_size": camp.chunk_size,
+            "workers": workers, "scheduler": scheduler, "swerve_version": __version__,
+            "campaign_file": camp.text}
+    (out / "campaign.json").write_text(json.dumps(info, indent=2), encoding="utf-8")
+    figs = (plot_outcome_map(stats, camp, out) + plot_boundary(stats, camp, out)
+            + plot_distributions(stats, camp, out))
+    write_campaign_html(info, figs, out / "campaign.html")
+
+
+__all__ = ["AXES", "Campaign", "append_rows", "done_keys", "load_campaign", "point_key",
+           "read_rows", "run_campaign", "run_point"]
+
+
+# ---------------------------------------------------------------------------------- bench
+BENCH_AXES = {"speed_kmh": tuple(float(v) for v in range(50, 131, 10)),
+              "gap_m": tuple(float(g) for g in range(10, 81, 5)),
+              "mu": (0.5, 0.7, 0.9)}
+"""``swerve bench campaign``'s fixed campaign: paper-scenario-1 on the single-track plant over
+9 speeds x 15 gaps x 3 frictions = 405 points (27 design points)."""
+
+
+def bench_campaign(workers: int = 1, *, limit: int | None = None,
+                   scheduler: str | None = None) -> dict:
+    """Closed-loop points per second of wall time on a Dask cluster of ``workers`` processes:
+    the designs are computed first and timed apart (``design_s_total``: the wall time of that
+    phase), the cluster's start-up is excluded; ``limit`` runs only the first points (tests)."""
+    from dask.distributed import wait
+
+    camp = Campaign(scenario="paper-scenario-1", plant="single-track", axes=BENCH_AXES,
+                    chunk_size=DEFAULT_CHUNK, name="bench")
+    pts = list(camp.points())[:limit]
+    with _client(workers, scheduler) as client:
+        client.wait_for_workers(workers)
+        groups = _by_design(camp.scenario, pts)
+        # warm every worker (imports, numba caches) on one throw-away point
+        warm = client.submit(design_for, camp.scenario, next(iter(groups)), pure=False)
+        wait([client.submit(run_point, camp.scenario, pts[0], warm, "single-track", False,
+                            pure=False, workers=[w]) for w in client.scheduler_info()["workers"]])
+        t0 = time.perf_counter()
+        designs = {k: client.submit(design_for, camp.scenario, k, pure=False) for k in groups}
+        wait(list(designs.values()))
+        t_design = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        futs = [client.submit(run_chunk, camp.scenario, ps[i:i + camp.chunk_size], designs[k],
+                              "single-track", False, pure=False)
+                for k, ps in groups.items() for i in range(0, len(ps), camp.chunk_size)]
+        n = sum(len(f.result()) for f in futs)
+        wall = time.perf_counter() - t1
+    rate = n / wall
+    return {"points": n, "workers": workers, "runs_per_s": rate,
+            "runs_per_s_per_worker": rate / workers, "design_s_total": t_design,
+            "designs": len(groups)}

@@ -1,0 +1,216 @@
+"""``swerve campaign``: many axes on a Dask cluster, rows streamed to Parquet, resumable.
+
+The distributed test starts a real ``dask scheduler`` and two ``dask worker`` processes on
+127.0.0.1, runs a small campaign through ``--scheduler``, kills it once some rows are written,
+resumes it, and must get the rows of an uninterrupted in-process (LocalCluster) run.
+"""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from swerve.cli import app
+from swerve.experiments.campaign import load_campaign, point_key, read_rows, run_campaign
+
+pytest.importorskip("distributed")
+pytest.importorskip("pyarrow")
+
+CAMPAIGN = """
+[campaign]
+scenario = "paper-scenario-1"
+chunk_size = 1
+[axes]
+gap_m = [30, 50]
+gyro_bias_radps = [0.0, 0.01]
+"""
+BIN = Path(sys.executable).parent
+
+
+def _write(tmp_path, text=CAMPAIGN, name="c.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _key(rows):
+    return sorted(rows, key=lambda r: r["point_key"])
+
+
+def test_points_are_the_axes_product_and_keys_are_stable(tmp_path):
+    c = load_campaign(_write(tmp_path))
+    pts = list(c.points())
+    assert c.n_points == len(pts) == 4
+    assert pts[0] == {"gap_m": 30.0, "gyro_bias_radps": 0.0}
+    assert pts[1] == {"gap_m": 30.0, "gyro_bias_radps": 0.01}
+    assert len({point_key(p) for p in pts}) == 4
+    assert point_key({"gyro_bias_radps": 0.0, "gap_m": 30.0}) == point_key(pts[0])
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nspeed = [1]\n", "axes.speed"),
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nmu = [0.5, -1]\n", "axes.mu"),
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\ngap_m = '10:5:1'\n", "axes.gap_m"),
+    ("[campaign]\nscenario='paper-scenario-1'\nworkers=2\n", "campaign.workers"),
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nplant = ['bicycle']\n", "axes.plant"),
+    ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nseed = [0.5]\n", "axes.seed"),
+    ("[campaign]\n[axes]\n", "scenario"),
+])
+def test_bad_campaign_files_exit_2_naming_the_key(tmp_path, text, key):
+    res = CliRunner().invoke(app, ["campaign", str(_write(tmp_path, text))])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and key in lines[0], lines
+
+
+def test_a_binary_campaign_file_exits_2(tmp_path):
+    p = tmp_path / "bin.toml"
+    p.write_bytes(b"\x00\xff\xfe binary")
+    res = CliRunner().invoke(app, ["campaign", str(p)])
+    assert res.exit_code == 2 and "bin.toml" in res.output
+
+
+def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_path):
+    camp_file = _write(tmp_path)
+    ref = run_campaign(load_campaign(camp_file), tmp_path / "ref", workers=1)
+    assert ref["done"] == ref["points"] == 4
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port",
+                               str(port), "--dashboard-address", ":0"], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)]
+    try:
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [str(BIN / "dask"), "worker", addr, "--nworkers", "1", "--nthreads", "1",
+                 "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL, start_new_session=True))
+        out = tmp_path / "dist"
+        cmd = [str(BIN / "swerve"), "campaign", str(camp_file), "--out", str(out),
+               "--scheduler", addr, "--json"]
+        run = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                               start_new_session=True)
+        deadline = time.monotonic() + 120.0
+        while time.monotonic() < deadline and run.poll() is None:
+            if len(list((out / "rows").glob("part-*.parquet"))) >= 2:
+                break
+            time.sleep(0.05)
+        assert run.poll() is None, "the campaign ended before it could be interrupted"
+        os.killpg(run.pid, signal.SIGKILL)
+        run.wait()
+        partial = read_rows(out)
+        assert 2 <= len(partial) < 4
+        res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=180)
+        assert res.returncode == 0, res.stderr
+        summary = json.loads(res.stdout)
+        assert summary["points"] == summary["done"] == 4
+        assert sum(summary["counts"].values()) == 4
+        rows = read_rows(out)
+        assert len(rows) == 4  # nothing run twice
+        assert _key(rows) == _key(read_rows(tmp_path / "ref"))
+        info = json.loads((out / "campaign.json").read_text())
+        assert info["scheduler"] == addr and info["swerve_version"]
+        assert (out / "campaign.toml").read_text() == CAMPAIGN
+        assert (out / "campaign.html").stat().st_size > 0
+        # gyro bias is a mismatch axis: its guarantees rows and distributions are drawn
+        assert [g["value"] for g in info["guarantees"]] == [0.0, 0.01]
+        assert (out / "campaign_gyro_bias_radps.png").stat().st_size > 0
+    finally:
+        for p in procs:
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait()
+
+
+def test_bench_campaign_counts_its_points_and_times_designs_apart():
+    from swerve.experiments.campaign import BENCH_AXES, bench_campaign
+
+    assert len(BENCH_AXES["speed_kmh"]) * len(BENCH_AXES["gap_m"]) * len(BENCH_AXES["mu"]) >= 400
+    res = bench_campaign(1, limit=2)
+    assert res["points"] == 2 and res["workers"] == 1
+    assert res["designs"] == 2  # (50 km/h, 10 m) at mu 0.5 and 0.7
+    assert res["runs_per_s"] > 0.0 and res["runs_per_s_per_worker"] == res["runs_per_s"]
+    assert res["design_s_total"] > 0.0
+
+
+def test_a_point_that_cannot_be_run_is_a_refused_row(tmp_path):
+    """A tyre scale on a plant that brings its own tyres: that point is refused with the
+    reason, the others run."""
+    from swerve.experiments.campaign import run_point
+
+    row = run_point("paper-scenario-1", {"stiffness_scale": 0.8, "plant": "commonroad-std"},
+                    None, None, False)
+    assert row["outcome"] == "refused" and "stiffness_scale" in row["message"]
+    assert row["point_key"] == point_key({"stiffness_scale": 0.8, "plant": "commonroad-std"})
+
+
+def test_the_avoidance_boundary_is_where_every_larger_gap_is_avoided(tmp_path):
+    """The boundary at a speed is the smallest gap from which every point (pooled over the
+    other axes, or of one value of the first mismatch axis) was avoided; the figure draws it
+    against the planner's last point to steer (the median)."""
+    from types import SimpleNamespace
+
+    from swerve.report.campaign_plots import plot_boundary
+    from swerve.report.campaign_stats import stats_of
+
+    def row(v, g, mu, outcome, lps):
+        return {"speed_kmh": v, "gap_m": g, "mu": mu, "outcome": outcome, "verdict": "avoid",
+                "min_clearance_m": 0.4, "max_tracking_error_m": 0.1,
+                "last_point_to_steer_m": lps}
+
+    gaps = (10.0, 20.0, 30.0)
+    rows = [row(50.0, g, mu, "avoided" if g >= 20 else "collision", 15.0)
+            for g in gaps for mu in (0.5, 0.9)]
+    rows += [row(90.0, g, 0.5, "avoided" if g == 30 else "collision", 28.0) for g in gaps]
+    rows += [row(90.0, g, 0.9, "avoided" if g >= 20 else "collision", 18.0) for g in gaps]
+    camp = SimpleNamespace(name="t", axes={"speed_kmh": (50.0, 90.0), "gap_m": gaps,
+                                           "mu": (0.5, 0.9)})
+    st = stats_of(rows, camp)
+    assert st.other == "mu"
+    assert st.boundary(50.0, 0.5) == st.boundary(50.0, 0.9) == 20.0
+    assert st.boundary(90.0, 0.5) == 30.0 and st.boundary(90.0, 0.9) == 20.0
+    assert st.last_point(90.0, 0.5) == 28.0
+    assert st.counts["avoided"] == 7 and st.done == 12
+    (g05, g09) = st.guarantees()
+    assert g05["points"] == 6 and g05["avoid_ended_in_collision"] == 3 and not g05["holds"]
+    st.add([row(90.0, 30.0, 0.9, "collision", 18.0)])  # a larger gap not avoided
+    assert st.boundary(90.0, 0.9) is None
+    (fig,) = plot_boundary(st, camp, tmp_path)
+    assert fig.name == "campaign_boundary.png" and fig.stat().st_size > 0
+    camp.axes["gap_m"] = (30.0,)
+    assert plot_boundary(stats_of(rows, camp), camp, tmp_path) == []
+
+
+def test_the_summary_streams_and_samples(tmp_path):
+    """The distributions keep a uniform sample of at most SAMPLE runs; counts stay exact."""
+    from types import SimpleNamespace
+
+    from swerve.report.campaign_stats import CampaignStats
+
+    camp = SimpleNamespace(axes={"gyro_bias_radps": (0.0, 0.01)})
+    st = CampaignStats(camp.axes, sample=50)
+    st.add({"gyro_bias_radps": 0.01 * (i % 2), "outcome": "avoided", "verdict": "avoid",
+            "min_clearance_m": i / 1000.0, "max_tracking_error_m": 0.0}
+           for i in range(1000))
+    assert st.done == 1000 and st.counts["avoided"] == 1000
+    d = st.distribution("gyro_bias_radps", 0.0, "min_clearance_m")
+    assert len(d) == 50 and len(set(d)) == 50 and max(d) > 0.5  # a sample of the whole stream
+    assert [g["points"] for g in st.guarantees()] == [500, 500]
+    assert [g["avoided_below_y_safe"] for g in st.guarantees()] == [145, 145]

@@ -1,0 +1,272 @@
+"""``swerve sweep``: grid parsing, points built from the scenario, the closed-loop map against
+the planner's own last points, the parallel path, the files and the CLI's errors."""
+
+import csv
+import json
+from importlib import resources
+
+import pytest
+from typer.testing import CliRunner
+
+from swerve.cli import app
+from swerve.errors import ScenarioError
+from swerve.experiments.run import run_case
+from swerve.experiments.sweep import (
+    ROW_KEYS,
+    SETTLE_S,
+    SweepGrid,
+    default_mu,
+    parse_values,
+    point_case,
+    run_group,
+    sweep,
+    write_sweep,
+)
+from swerve.scenarios.builtin import load
+
+ZAM = str(resources.files("swerve.scenarios") / "commonroad_files" / "ZAM_Over-1_1.xml")
+GRID = SweepGrid(speeds_kmh=(60.0, 90.0), gaps_m=(12.0, 25.0, 40.0), mus=(0.9,))
+
+
+@pytest.fixture(scope="module")
+def small():
+    return sweep("paper-scenario-1", GRID, workers=1)
+
+
+def test_parse_values():
+    assert parse_values("50:130:10", "--speeds-kmh", 0.0, 250.0) == tuple(
+        float(v) for v in range(50, 131, 10))
+    assert parse_values("0.9, 0.5,0.9", "--mu", 0.0, 1.5) == (0.5, 0.9)
+    assert parse_values("10:12:0.5", "--gaps-m", 0.0, 1000.0) == (10.0, 10.5, 11.0, 11.5, 12.0)
+
+
+@pytest.mark.parametrize("spec, word", [("a:b:c", "neither"), ("50:40:10", "start <= stop"),
+                                        ("1:5:0", "step > 0"), ("1:5", "neither"),
+                                        ("nan", "--mu"), ("2.0", "--mu"), ("0", "--mu"),
+                                        ("", "no values")])
+def test_bad_values_name_the_option(spec, word):
+    with pytest.raises(ScenarioError, match="--mu") as e:
+        parse_values(spec, "--mu", 0.0, 1.5, lo_open=True)
+    assert word in str(e.value)
+
+
+def test_bad_grid_names_the_axis():
+    with pytest.raises(ScenarioError, match="speeds_kmh"):
+        SweepGrid((-10.0,), (20.0,), (0.9,))
+    with pytest.raises(ScenarioError, match="gaps_m"):
+        SweepGrid((90.0,), (), (0.9,))
+
+
+def test_a_point_replaces_speed_gap_and_friction_and_lasts_past_the_obstacle():
+    base = load("paper-scenario-2")
+    case = point_case("paper-scenario-2", 70.0, 80.0, 0.5)
+    sc = case.scenario
+    assert sc.ego.speed_kmh == 70.0 and sc.road.friction == 0.5
+    assert sc.obstacle[0].x_m == 80.0
+    # the other keys and obstacles stay
+    assert sc.obstacle[0].change == base.obstacle[0].change
+    assert len(sc.obstacle) == len(base.obstacle) and sc.road.left_limit_m == \
+        base.road.left_limit_m
+    o, v = sc.obstacle[0], 70.0 / 3.6
+    t_pass = (80.0 + o.length_m + sc.vehicle.params().length) / (v - o.speed_kmh / 3.6)
+    assert sc.scenario.duration_s == pytest.approx(t_pass + SETTLE_S)
+    assert point_case("paper-scenario-2", 90.0, 10.0, 0.9).scenario.scenario.duration_s == \
+        base.scenario.duration_s  # never shorter than the scenario's own
+    # an obstacle as fast as the ego car is never passed: the scenario's own duration
+    assert point_case("paper-scenario-2", 50.0, 80.0, 0.9).scenario.scenario.duration_s == \
+        base.scenario.duration_s
+
+
+def test_the_map_agrees_with_the_planners_last_point_to_steer(small):
+    rows = small["rows"]
+    assert small["points"] == len(rows) == GRID.size
+    assert set(rows[0]) == set(ROW_KEYS)
+    for r in rows:
+        assert r["obstacles_not_passed"] == 0, r  # every run lasted until past the obstacle
+        assert r["steer_limited_s"] is not None and r["peak_steer_rate_radps"] is not None
+        lps = r["last_point_to_steer_m"]
+        assert lps is not None
+        # the planner swerves exactly when the gap leaves room for a manoeuvre
+        assert (r["verdict"] == "avoid") == (r["gap_m"] >= lps), r
+        if r["verdict"] == "avoid":
+            assert r["outcome"] == "avoided" and r["min_clearance_m"] > 0.0, r
+        else:  # a Brake: closer than the stopping distance, so it hits, slower
+            assert r["gap_m"] < r["last_point_to_brake_m"]
+            assert r["outcome"] == "collision" and 0.0 < r["impact_speed_mps"] < \
+                r["speed_kmh"] / 3.6
+    assert small["counts"]["avoided"] + small["counts"]["collision"] == GRID.size
+    by = {b["speed_kmh"]: b for b in small["by_speed"]}
+    assert by[90.0]["shortest_avoided_gap_m"] == 25.0 and by[90.0][
+        "longest_collision_gap_m"] == 12.0
+    # the faster car needs more room, to steer and to brake
+    assert by[90.0]["last_point_to_steer_m"] > by[60.0]["last_point_to_steer_m"]
+    assert by[90.0]["last_point_to_brake_m"] > by[60.0]["last_point_to_brake_m"]
+
+
+def test_a_row_is_the_run_of_its_point(small):
+    """Sharing one design per speed and friction changes nothing: a point run alone matches."""
+    s = run_case(point_case("paper-scenario-1", 90.0, 25.0, 0.9), oracles=False).summary
+    (r,) = [r for r in small["rows"] if r["speed_kmh"] == 90.0 and r["gap_m"] == 25.0]
+    for k in ("outcome", "verdict", "side", "max_tracking_error_m", "min_clearance_m",
+              "peak_lateral_accel_g", "last_point_to_steer_m"):
+        assert r[k] == s[k], k
+
+
+def test_low_speed_swerves_stay_within_the_steering_rate(monkeypatch):
+    """At 50 km/h a full-grip swerve 20 m ahead at T_min asks the wheel for more than its
+    1 rad/s: the paper's planner (no rate bound) hits the limit and leaves ~0.85 m of tracking
+    error; with the design's curvature-rate bound the swerve is slower, within the limit and
+    tracked to a few cm. (With the scenario's T_min of 1.25 s: --keep-min-period.)"""
+    import swerve.experiments.run as run_mod
+
+    (r,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,), keep_min_period=True)
+    assert r["outcome"] == "avoided" and r["steer_limited_s"] == 0.0
+    assert r["peak_steer_rate_radps"] < 1.0 and r["max_tracking_error_m"] < 0.1
+    monkeypatch.setattr(run_mod, "curvature_rate_limit", lambda design: float("inf"))
+    (free,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,), keep_min_period=True)
+    assert free["outcome"] == "avoided" and free["steer_limited_s"] > 0.0
+    # on the limit (steer_limited_s) and never past it; the logged peak (10 ms samples of the
+    # wheel behind its 2nd-order actuator) approaches 1 rad/s from below
+    assert r["peak_steer_rate_radps"] < free["peak_steer_rate_radps"] <= 1.0 + 1e-9
+    assert free["max_tracking_error_m"] > 5.0 * r["max_tracking_error_m"]
+
+
+def test_the_steering_rate_bound_costs_room():
+    """The curvature-rate bound lengthens the quickest swerve: its last point to steer is
+    farther than the unbounded one's (the planner alone, same margins: in a run the error-aware
+    margin of the unbounded plan, whose linear model does not see the wheel at its rate limit,
+    moves it too)."""
+    from swerve.control.design import design_cpc
+    from swerve.control.design.steering import curvature_rate_limit
+    from swerve.planning import EgoState, Obstacle, PlannerConfig, RoadLimits, plan
+    from swerve.vehicle import COMPACT_SEDAN, ActuatorParams
+
+    v = 50.0 / 3.6
+    d = design_cpc(COMPACT_SEDAN, ActuatorParams(), v=v, mu=0.9)
+    road = RoadLimits(left=5.25, right=-1.75)
+    ego = EgoState(v=v, length=COMPACT_SEDAN.length, width=COMPACT_SEDAN.width)
+    obs = [Obstacle(s=20.0, y=0.0, length=4.5, width=1.8)]
+    lps = {}
+    for name, rate in (("bounded", curvature_rate_limit(d)), ("free", float("inf"))):
+        cfg = PlannerConfig(mu=0.9, T_min=1.25, T_r=d.T_r, rho_rate_max=rate)
+        lps[name] = plan(ego, road, obs, cfg).last_point_to_steer_m
+    assert lps["free"] < lps["bounded"], lps
+
+
+def test_a_design_for_another_case_is_refused():
+    from swerve.control.design import design_cpc
+    from swerve.vehicle import COMPACT_SEDAN, ActuatorParams
+
+    d = design_cpc(COMPACT_SEDAN, ActuatorParams(), v=20.0, mu=0.9)
+    with pytest.raises(ValueError, match="design is for v = 20"):
+        run_case(point_case("paper-scenario-1", 90.0, 25.0, 0.9), oracles=False, design=d)
+
+
+def test_dask_workers_give_the_same_rows():
+    grid = SweepGrid((70.0, 90.0), (30.0,), (0.9,))
+    ticks = []
+    par = sweep("paper-scenario-1", grid, workers=2, progress=lambda d, n: ticks.append((d, n)))
+    ser = sweep("paper-scenario-1", grid, workers=1)
+    assert par["rows"] == ser["rows"]
+    assert ticks[-1] == (2, 2) and par["workers"] == 2
+
+
+def test_commonroad_points_inject_the_obstacle_and_pass_it():
+    assert default_mu(ZAM) == 0.9
+    near, far = run_group(ZAM, 60.0, 0.9, (40.0, 300.0))
+    assert near["outcome"] == far["outcome"] == "avoided"
+    assert near["obstacles_not_passed"] == far["obstacles_not_passed"] == 0
+    # 300 m is past the mapped road: the run still lasts until the car has passed it
+    assert far["min_clearance_m"] < 1.0
+
+
+def test_files_and_figures(small, tmp_path):
+    files = write_sweep(small, tmp_path)
+    names = sorted(f.name for f in files)
+    assert names == ["sweep.csv", "sweep.json", "sweep_clearance.png", "sweep_map.png",
+                     "sweep_tracking.png"]
+    js = json.loads((tmp_path / "sweep.json").read_text())
+    assert js["rows"] == small["rows"]
+    with (tmp_path / "sweep.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == GRID.size and list(rows[0]) == list(ROW_KEYS)
+    for f in files:
+        if f.suffix == ".png":
+            assert f.stat().st_size > 10_000
+
+
+def test_cli_sweep_writes_the_map(tmp_path):
+    res = CliRunner().invoke(app, ["sweep", "paper-scenario-1", "--speeds-kmh", "90",
+                                   "--gaps-m", "12,40", "--workers", "1", "--out",
+                                   str(tmp_path), "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert [r["outcome"] for r in out["rows"]] == ["collision", "avoided"]
+    assert (tmp_path / "sweep_map.png").is_file()
+
+
+@pytest.mark.parametrize("args, word", [
+    (["--gaps-m", "50:10:5"], "--gaps-m"),
+    (["--speeds-kmh", "0"], "--speeds-kmh"),
+    (["--mu", "1.8"], "--mu"),
+    (["--workers", "0"], "--workers"),
+    (["--plant", "bicycle"], "--plant"),
+    (["--controller", "pid"], "controller must be one of"),
+    (["no-such-scenario"], "unknown scenario"),
+])
+def test_cli_bad_input_exits_2_naming_it(args, word, tmp_path):
+    res = CliRunner().invoke(app, ["sweep", *args, "--out", str(tmp_path)])
+    assert res.exit_code == 2, res.output
+    assert word in res.output and "Traceback" not in res.output
+
+
+def test_cli_sweep_with_another_tracker(small, tmp_path):
+    """--controller: every point tracked by it, with its own T_min; sweep.json says which."""
+    from swerve.control.design import design_cpc
+    from swerve.control.trackers import tracker_design
+    from swerve.vehicle import ActuatorParams
+
+    res = CliRunner().invoke(app, ["sweep", "paper-scenario-1", "--speeds-kmh", "90",
+                                   "--gaps-m", "40", "--workers", "1", "--out",
+                                   str(tmp_path), "--json", "--controller", "lqr-preview"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out["controller"] == "lqr-preview"
+    sc = load("paper-scenario-1")
+    act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
+    d = tracker_design("lqr-preview", design_cpc(sc.vehicle.params(), act, 25.0, 0.9))
+    (row,) = out["rows"]
+    assert row["outcome"] == "avoided" and row["T_min_s"] == pytest.approx(d.T_min)
+    assert small["controller"] == "cpc"
+
+
+def test_each_point_gets_its_own_design_t_min(small):
+    """paper-scenario-1 sets min_period_s = 1.25 s (the paper's T_min at 90 km/h, mu 0.9): a
+    sweep point at another speed plans with its own design's T_min unless --keep-min-period."""
+    from swerve.control.design import design_cpc
+    from swerve.control.trackers import tracker_design
+    from swerve.vehicle import ActuatorParams
+
+    sc = load("paper-scenario-1")
+    assert sc.planner.min_period_s == 1.25
+    assert small["T_min_source"] == "design"
+    act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
+    for v in GRID.speeds_kmh:
+        d = tracker_design(None, design_cpc(sc.vehicle.params(), act, v=v / 3.6, mu=0.9))
+        rows = [r for r in small["rows"] if r["speed_kmh"] == v and r["T_min_s"] is not None]
+        assert rows and all(r["T_min_s"] == pytest.approx(d.T_min) for r in rows)
+    kept = sweep("paper-scenario-1", SweepGrid((60.0,), (40.0,), (0.9,)), workers=1,
+                 keep_min_period=True)
+    assert kept["T_min_source"] == "scenario"
+    assert kept["rows"][0]["T_min_s"] == pytest.approx(1.25)
+    assert point_case("paper-scenario-1", 60.0, 40.0, 0.9).scenario.planner.min_period_s is None
+
+
+def test_keep_min_period_option(tmp_path):
+    res = CliRunner().invoke(app, ["sweep", "paper-scenario-1", "--speeds-kmh", "70", "--gaps-m",
+                              "40", "--workers", "1", "--keep-min-period", "--json",
+                              "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.stdout.strip().splitlines()[-1])
+    assert s["T_min_source"] == "scenario" and s["rows"][0]["T_min_s"] == pytest.approx(1.25)
+    assert json.loads((tmp_path / "sweep.json").read_text())["T_min_source"] == "scenario"

@@ -15,6 +15,7 @@ import typer
 from swerve.cli import (  # noqa: F401 (registers the commands)
     bench,  # noqa: F401,I001 (registers the bench commands)
     design,
+    export,  # noqa: F401 (registers the export commands)
     run,
     studies,
 )

@@ -1,0 +1,105 @@
+"""``swerve export c``: the designed CPC's run-time controller as dependency-free C99."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from swerve.cli.app import _fail, _print_json, app, err
+from swerve.errors import SwerveError
+
+export_app = typer.Typer(no_args_is_help=True, help="The designed controller for the car: "
+                         "generated code, equal to swerve's own runtime.")
+app.add_typer(export_app, name="export")
+
+DEFAULT_SCHEDULE = "30:160:10"
+"""Speeds [km/h] of the gain schedule unless --speed-kmh or --schedule says otherwise."""
+DEFAULT_MU = "0.3:1.0:0.1"
+"""Frictions of the gain schedule unless --mu says otherwise."""
+EXPORTABLE = ("cpc",)
+"""The trackers ``swerve export c`` can write."""
+
+
+@export_app.command("c")
+def export_c(
+    out: Annotated[Path, typer.Option(help="Output folder (the files are written flat in it).")],
+    vehicle: Annotated[str, typer.Option(help="Vehicle preset.")] = "compact-sedan",
+    speed_kmh: Annotated[float | None, typer.Option(
+        help="One design speed [km/h] (instead of --schedule).")] = None,
+    schedule: Annotated[str | None, typer.Option(
+        help=f"Design speeds [km/h] of the gain schedule: START:STOP:STEP or a list "
+             f"(default {DEFAULT_SCHEDULE}).")] = None,
+    mu: Annotated[str, typer.Option(
+        help="Road frictions of the schedule: START:STOP:STEP or a list.")] = DEFAULT_MU,
+    actuator_delay: Annotated[float, typer.Option(help="Actuator delay T_act [s].")] = 0.06,
+    controller: Annotated[str, typer.Option(help="The tracker to export: cpc.")] = "cpc",
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Write the CPC's run-time controller (Fig. 3, eq. 8-11) as C99: swerve_cpc.h,
+    swerve_cpc.c and swerve_cpc_tables.h, one design per (speed, friction), the gains scheduled
+    between them; one swerve_cpc_step per 10 ms control period."""
+    from swerve.export import build_table, write_c
+    from swerve.units import kmh_to_mps
+
+    try:
+        veh, act, speeds, mus = _inputs(vehicle, speed_kmh, schedule, mu, actuator_delay,
+                                        controller)
+        from rich.progress import Progress
+
+        with Progress(console=err, transient=True) as bar:
+            task = bar.add_task(f"designing {len(speeds) * len(mus)} CPCs", total=None)
+
+            def progress(done: int, total: int) -> None:
+                bar.update(task, total=total, completed=done,
+                           description=f"designing: {done}/{total}")
+
+            table = build_table(veh, act, [kmh_to_mps(v) for v in speeds], mus,
+                                progress=progress)
+        files = write_c(table, out)
+    except SwerveError as e:
+        _fail(e)
+    except OSError as e:
+        _fail(SwerveError(f"--out: cannot write {out}: {e}"))
+    if json_out:
+        _print_json({"out": str(out), "files": [str(f) for f in files],
+                     "designs": table.size})
+        return
+    for f in files:
+        err.print(f"wrote {f}")
+    err.print(f"{table.size} designs: {len(speeds)} speed(s) x {len(mus)} friction(s); "
+              f"R_r of order {table.nr}")
+
+
+def _inputs(vehicle, speed_kmh, schedule, mu, actuator_delay, controller):
+    """(vehicle, actuator, speeds [km/h], frictions) of the arguments; SwerveError naming the
+    option on invalid input."""
+    from swerve.experiments.sweep import parse_values
+    from swerve.units import mps_to_kmh
+    from swerve.vehicle import ActuatorParams, get_preset
+    from swerve.vehicle.linear import V_MIN
+
+    if controller not in EXPORTABLE:
+        raise SwerveError(f"--controller must be one of {', '.join(EXPORTABLE)}, got "
+                          f"{controller!r}")
+    try:
+        veh = get_preset(vehicle)
+    except SwerveError as e:
+        raise SwerveError(f"--vehicle: {e}") from None
+    lo, hi = mps_to_kmh(V_MIN), 540.0
+    if speed_kmh is not None and schedule is not None:
+        raise SwerveError("--speed-kmh and --schedule: give one of them, not both")
+    if speed_kmh is not None:
+        if not (math.isfinite(speed_kmh) and lo <= speed_kmh <= hi):
+            raise SwerveError(f"--speed-kmh must be in [{lo:g}, {hi:g}] km/h, got {speed_kmh!r}")
+        speeds = (float(speed_kmh),)
+    else:
+        speeds = parse_values(schedule or DEFAULT_SCHEDULE, "--schedule", lo, hi)
+    mus = parse_values(mu, "--mu", 0.0, 1.5, lo_open=True)
+    try:
+        act = ActuatorParams(delay_s=actuator_delay)
+    except SwerveError as e:
+        raise SwerveError(f"--actuator-delay: {e}") from None
+    return veh, act, speeds, mus

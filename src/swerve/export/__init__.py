@@ -1,0 +1,16 @@
+"""The designed controller exported to the car: the CPC's run-time as dependency-free C99.
+
+:mod:`.table` designs the CPC over a (speed, friction) grid and tabulates each design's
+discrete coefficients (the gain schedule of eq. 11 over speed and friction, interpolated
+bilinearly); :mod:`.c_controller` writes the C (``swerve_cpc.h``, ``swerve_cpc.c``,
+``swerve_cpc_tables.h``); :mod:`.reference` is its schedule in Python (the reference it is
+proven equal to between nodes); :mod:`.c_build` compiles it with the system compiler and
+drives it through ``ctypes``. Floor 3: it imports only errors, units, vehicle, road, control.
+"""
+
+from swerve.export.c_controller import FILES, write_c
+from swerve.export.reference import ScheduledCPC
+from swerve.export.table import DT, CPCTable, build_table, schedule, table_from_designs
+
+__all__ = ["DT", "FILES", "CPCTable", "ScheduledCPC", "build_table", "schedule",
+           "table_from_designs", "write_c"]

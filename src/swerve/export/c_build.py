@@ -1,0 +1,188 @@
+"""Build the generated C with the system compiler and drive it from Python (``ctypes``).
+
+:func:`compile_c` compiles ``swerve_cpc.c`` into a shared library with the strict flags
+(:data:`CFLAGS`: C99, every warning an error) and returns the compiler's messages;
+:class:`CCPC` loads it and mirrors its structs; :class:`CCPCController` is the C controller as a
+swerve :class:`~swerve.control.base.Controller`, so that the closed loop
+(:func:`swerve.sim.simulate`) can fly it, reading the path's curvature at the preview point with
+the C's own ``swerve_cpc_path_curvature``. The standard library only: no cffi.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from swerve.control.base import Controller, Measurement
+from swerve.errors import SwerveError
+from swerve.export.c_controller import HEADER, SOURCE
+from swerve.export.table import NE, coeff_fields
+
+CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2")
+"""The flags the generated code must compile without a single warning under."""
+SHARED = ("-shared", "-fPIC")
+LIBS = ("-lm",)
+
+
+def find_cc() -> str | None:
+    """The C compiler: ``$CC`` if set, else ``cc``, ``gcc`` or ``clang`` on the PATH."""
+    env = os.environ.get("CC")
+    if env:
+        return shutil.which(env) or env
+    for name in ("cc", "gcc", "clang"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def compile_c(src_dir, out: Path | None = None, cc: str | None = None,
+              extra: tuple[str, ...] = (), shared: bool = True) -> tuple[Path, str]:
+    """Compile ``swerve_cpc.c`` of ``src_dir``; (library or object, compiler messages).
+
+    A shared library (``-shared -fPIC``, linked with libm) by default, else an object file
+    (``-c``). Raises :class:`SwerveError` with the messages if the compiler fails.
+    """
+    src_dir = Path(src_dir)
+    cc = cc or find_cc()
+    if cc is None:
+        raise SwerveError("no C compiler found (set CC or install cc)")
+    if out is None:
+        out = src_dir / ("libswerve_cpc.so" if shared else "swerve_cpc.o")
+    kind = [*SHARED] if shared else ["-c"]
+    cmd = [cc, *CFLAGS, *extra, *kind, "-I", str(src_dir), str(src_dir / SOURCE), "-o",
+           str(out)]
+    if shared:
+        cmd += LIBS
+    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    messages = (res.stdout + res.stderr).strip()
+    if res.returncode != 0:
+        raise SwerveError(f"{' '.join(cmd)} failed:\n{messages}")
+    return Path(out), messages
+
+
+def header_define(src_dir, name: str) -> int:
+    """The integer a ``#define`` of the generated header gives ``name``."""
+    text = (Path(src_dir) / HEADER).read_text()
+    m = re.search(rf"^#define {re.escape(name)} (\d+)\b", text, re.MULTILINE)
+    if m is None:
+        raise SwerveError(f"{HEADER} defines no {name}")
+    return int(m.group(1))
+
+
+def _struct(name: str, members: list[tuple[str, object]]) -> type[ctypes.Structure]:
+    return type(name, (ctypes.Structure,), {"_fields_": members})
+
+
+class CCPC:
+    """The generated library through ctypes: its structs and functions, one-to-one."""
+
+    def __init__(self, lib_path, src_dir) -> None:
+        self.nr = header_define(src_dir, "SWERVE_CPC_NR")
+        d = ctypes.c_double
+        coeffs = [(n, d * length if length else d) for n, length, _ in coeff_fields(self.nr)]
+        self.Coeffs = _struct("swerve_cpc_coeffs", coeffs)
+        self.Config = _struct("swerve_cpc_config", [("max_steer", d), ("max_steer_rate", d)])
+        self.Input = _struct("swerve_cpc_input", [(n, d) for n in
+                                                  ("v", "mu", "r", "e_cg", "kappa_preview")])
+        self.State = _struct("swerve_cpc_state", [
+            ("x_r", d * self.nr), ("x_e", d * NE), ("prev", d), ("delta_r", d),
+            ("delta_e", d), ("r_ref", d), ("limited", ctypes.c_bool),
+            ("fault", ctypes.c_bool)])
+        self.lib = lib = ctypes.CDLL(str(lib_path))
+        P = ctypes.POINTER
+        sig = {
+            "swerve_cpc_init": (None, [P(self.State), P(self.Config)]),
+            "swerve_cpc_reset": (None, [P(self.State)]),
+            "swerve_cpc_prime": (ctypes.c_bool, [P(self.State), d, d, d]),
+            "swerve_cpc_step": (d, [P(self.State), P(self.Config), P(self.Input)]),
+            "swerve_cpc_preview_time": (d, [d, d]),
+            "swerve_cpc_preview_s": (d, [d, d, d]),
+            "swerve_cpc_path_curvature": (d, [P(d), P(d), ctypes.c_size_t, d]),
+            "swerve_cpc_schedule": (None, [d, d, P(self.Coeffs)]),
+        }
+        for name, (res, args) in sig.items():
+            f = getattr(lib, name)
+            f.restype, f.argtypes = res, args
+
+    def schedule(self, v: float, mu: float) -> dict:
+        """``swerve_cpc_schedule`` as a dict of the coefficient fields."""
+        k = self.Coeffs()
+        self.lib.swerve_cpc_schedule(v, mu, ctypes.byref(k))
+        return {n: (list(getattr(k, n)) if length else getattr(k, n))
+                for n, length, _ in coeff_fields(self.nr)}
+
+    def path_curvature(self, s: np.ndarray, kappa: np.ndarray, s_query: float) -> float:
+        """``swerve_cpc_path_curvature`` on float64 arrays."""
+        s = np.ascontiguousarray(s, dtype=np.float64)
+        kappa = np.ascontiguousarray(kappa, dtype=np.float64)
+        P = ctypes.POINTER(ctypes.c_double)
+        return self.lib.swerve_cpc_path_curvature(s.ctypes.data_as(P), kappa.ctypes.data_as(P),
+                                                  min(len(s), len(kappa)), s_query)
+
+
+class CCPCController(Controller):
+    """The generated C controller flown as a swerve tracker: ``step`` reads the path's
+    curvature at ``swerve_cpc_preview_s`` with the C's path lookup, then ``swerve_cpc_step``."""
+
+    name = "cpc-c"
+
+    def __init__(self, ccpc: CCPC, mu: float, max_steer: float | None = None,
+                 max_steer_rate: float | None = None, dt: float = 0.01) -> None:
+        super().__init__(dt)
+        self.c = ccpc
+        self.mu = float(mu)
+        self.state = ccpc.State()
+        self.cfg = ccpc.Config()
+        self.inp = ccpc.Input()
+        ccpc.lib.swerve_cpc_init(ctypes.byref(self.state), ctypes.byref(self.cfg))
+        if max_steer is not None:
+            self.cfg.max_steer = max_steer
+        if max_steer_rate is not None:
+            self.cfg.max_steer_rate = max_steer_rate
+        self._ps = self._pk = None
+        self._P = ctypes.POINTER(ctypes.c_double)
+        self.v0 = 0.0
+
+    def reset(self, path, v: float) -> None:
+        self.c.lib.swerve_cpc_reset(ctypes.byref(self.state))
+        self.v0 = float(v)
+        self.set_path(path)
+        self.r_ref = 0.0
+        self.kappa_ref = 0.0
+
+    def set_path(self, path) -> None:
+        self.path = path
+        self._s = np.ascontiguousarray(path.s, dtype=np.float64)
+        self._k = np.ascontiguousarray(path.kappa, dtype=np.float64)
+        self._ps = self._s.ctypes.data_as(self._P)
+        self._pk = self._k.ctypes.data_as(self._P)
+        self._n = min(len(self._s), len(self._k))
+
+    def prime(self, delta: float, v: float | None = None) -> None:
+        """``swerve_cpc_prime`` at speed ``v`` (default: the speed of the last reset)."""
+        v = self.v0 if v is None else v
+        if not self.c.lib.swerve_cpc_prime(ctypes.byref(self.state), delta, v, self.mu):
+            raise ValueError("swerve_cpc_prime: the filter holds no steady output here")
+
+    def step(self, m: Measurement) -> float:
+        lib = self.c.lib
+        v = m.v
+        sq = lib.swerve_cpc_preview_s(m.s, v, self.mu)
+        kappa = lib.swerve_cpc_path_curvature(self._ps, self._pk, self._n, sq)
+        inp = self.inp
+        inp.v, inp.mu, inp.r, inp.e_cg, inp.kappa_preview = v, self.mu, m.r, m.e_cg, kappa
+        d = lib.swerve_cpc_step(ctypes.byref(self.state), ctypes.byref(self.cfg),
+                                ctypes.byref(inp))
+        self.kappa_ref = kappa
+        self.r_ref = self.state.r_ref
+        return d
+
+
+__all__ = ["CFLAGS", "CCPC", "CCPCController", "compile_c", "find_cc", "header_define"]

@@ -1,0 +1,47 @@
+"""``swerve export c``: one line of JSON naming the files, exit 2 naming the bad option."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from swerve.cli import app
+from swerve.export.c_controller import FILES
+
+runner = CliRunner()
+
+
+def test_export_c_json_names_the_files(table, tmp_path):
+    # table: the session's designs are made first (90 km/h, mu 0.9 among them), so this reads
+    out = tmp_path / "c"
+    res = runner.invoke(app, ["export", "c", "--speed-kmh", "90", "--mu", "0.9", "--out",
+                              str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    lines = [ln for ln in res.stdout.splitlines() if ln.strip()]
+    assert len(lines) == 1
+    obj = json.loads(lines[0])
+    assert obj == {"out": str(out), "files": [str(out / f) for f in FILES], "designs": 1}
+    assert sorted(p.name for p in out.iterdir()) == sorted(FILES)
+    tables = (out / "swerve_cpc_tables.h").read_text()
+    assert "90 km/h, mu 0.9" in tables and "compact-sedan" in tables
+
+
+@pytest.mark.parametrize(("args", "option"), [
+    (["--speed-kmh", "nan"], "--speed-kmh"),
+    (["--speed-kmh", "0"], "--speed-kmh"),
+    (["--schedule", "30:20:10"], "--schedule"),
+    (["--speed-kmh", "90", "--schedule", "30:160:10"], "--schedule"),
+    (["--mu", "-0.1"], "--mu"),
+    (["--mu", "0.5,x"], "--mu"),
+    (["--vehicle", "tractor"], "--vehicle"),
+    (["--actuator-delay", "-0.1"], "--actuator-delay"),
+    (["--controller", "lqr-preview"], "--controller"),
+])
+def test_bad_input_exits_2_naming_the_option(tmp_path, args, option):
+    res = runner.invoke(app, ["export", "c", "--out", str(tmp_path / "c"), *args])
+    assert res.exit_code == 2, res.output
+    msg = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert len(msg) == 1 and option in msg[0], res.output
+    assert not (tmp_path / "c").exists()

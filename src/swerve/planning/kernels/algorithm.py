@@ -196,10 +196,11 @@ def _cand_ok(pre, n_pre, obs, sp, wk, T, y_lim):
     ok, pk, t_mono = _judge(segs, nr, n_pre, sp)
     if not ok:
         return False
-    if pk <= sp[S_PSICAP]:
-        return _clear(segs, nr, n_pre, obs, sp, wk, wk.P, wk.meta, pk, t_mono)
-    _polygons(obs, sp, pk, wk.Pt, wk.mt)
-    return _clear(segs, nr, n_pre, obs, sp, wk, wk.Pt, wk.mt, pk, t_mono)
+    P, meta = wk.P, wk.meta
+    if not pk <= sp[S_PSICAP]:  # beyond the extreme's peak (or nan): its own polygons
+        P, meta = wk.Pt, wk.mt
+        _polygons(obs, sp, pk, P, meta)
+    return _clear(segs, nr, n_pre, obs, sp, wk, P, meta, pk, t_mono)
 
 
 @njit(cache=True)

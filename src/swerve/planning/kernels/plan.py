@@ -62,6 +62,7 @@ H_CODE, H_SIDE, H_CRIT, H_TTC, H_LB, H_LS, H_IMP, H_RHOMAX, H_THI, H_Y0, H_P0, H
 H_NTHREAT, H_NSLOW = 12, 13
 HEAD = 16
 OBS_OUT = 12
+OBS0 = HEAD + 2 * SIDE_OUT  # obstacle j's entries (A_*) start at OBS0 + OBS_OUT j
 A_SLOW, A_SCS, A_SCE, A_YS, A_YE, A_TS, A_TE, A_THREAT, A_TTC, A_BEHIND = range(10)
 
 CODE_NO_SLOWER, CODE_NOT_ON_PATH, CODE_AVOID, CODE_BRAKE_NONE, CODE_BRAKE_POLICY = range(5)
@@ -192,18 +193,6 @@ def _area(ego, cfg, orow, force_threat, out, b):
 
 
 @njit(cache=True, inline="always")
-def _obs_base(j):
-    """Index of obstacle j's OBS_OUT entries (A_*) in the output vector."""
-    return HEAD + 2 * SIDE_OUT + OBS_OUT * j
-
-
-@njit(cache=True, inline="always")
-def _side_out(out, side):
-    """The SIDE_OUT entries of a side (0 left, 1 right) in the output vector (a view)."""
-    return out[HEAD + SIDE_OUT * side: HEAD + SIDE_OUT * (side + 1)]
-
-
-@njit(cache=True, inline="always")
 def _threats(ego, cfg, obs, force_threat, out):
     """Collision areas, threats (collision check phase), time to collision; (threats, T_hi)."""
     nthreat = 0
@@ -211,7 +200,7 @@ def _threats(ego, cfg, obs, force_threat, out):
     ttc_min = np.inf
     T_hi = np.inf
     for j in range(obs.shape[0]):
-        tc, slower, threat, ts = _area(ego, cfg, obs[j], force_threat, out, _obs_base(j))
+        tc, slower, threat, ts = _area(ego, cfg, obs[j], force_threat, out, OBS0 + OBS_OUT * j)
         ttc_min = min(ttc_min, tc)
         if slower:
             nslow += 1
@@ -232,7 +221,7 @@ def _critical(out, K):
     best = np.inf
     crit = -1
     for j in range(K):
-        b = _obs_base(j)
+        b = OBS0 + OBS_OUT * j
         if out[b + A_THREAT] == 1.0:
             key = out[b + A_TTC] * 1e6 if out[b + A_TTC] < np.inf else 1e18
             key += out[b + A_TS]
@@ -247,7 +236,7 @@ def _needed_shift(out, obs, sg, W_e, ys):
     """y_sh of eq. (17)-(18), side-normalised: the far edge of every threat, grown."""
     y_sh = -np.inf
     for j in range(obs.shape[0]):
-        b = _obs_base(j)
+        b = OBS0 + OBS_OUT * j
         if out[b + A_THREAT] == 1.0:
             yy = max(sg * out[b + A_YS], sg * out[b + A_YE])
             y_sh = max(y_sh, yy + 0.5 * obs[j, 2] + 0.5 * W_e + ys)
@@ -316,7 +305,7 @@ def _both_sides(ego, road, cfg, obs, pre, n_pre, t0, st0, rho_max, out):
     obs_n = obs.copy()
     sp = np.empty(SIDE_N)
     for side in range(2):
-        so = _side_out(out, side)
+        so = out[HEAD + SIDE_OUT * side: HEAD + SIDE_OUT * (side + 1)]
         if ego[0] < V_STEER_MIN:  # walking pace: no swerve, brake
             _no_swerve(so)
             continue
@@ -334,7 +323,7 @@ def _choose_side(out, rt0, kappa, prefer_side, hyst):
     """Side with the lower peak curvature (tie: left), hysteresis towards prefer_side; or -1."""
     peaks = np.full(2, np.inf)
     for side in range(2):
-        so = _side_out(out, side)
+        so = out[HEAD + SIDE_OUT * side: HEAD + SIDE_OUT * (side + 1)]
         if so[O_FOUND] == 1.0:
             sg = 1.0 if side == 0 else -1.0  # side-normalised ego and road curvatures
             k_n = sg * kappa
@@ -363,7 +352,7 @@ def _braking(ego, cfg, obs, crit, out):
     t_imp = np.inf
     imp = 0.0
     for j in range(obs.shape[0]):
-        b = _obs_base(j)
+        b = OBS0 + OBS_OUT * j
         if out[b + A_THREAT] != 1.0:
             continue
         drel, vi = brake_outcome(obs[j, 0], v, obs[j, 4], a_max, bd, bj)
@@ -422,7 +411,7 @@ def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, 
     else:
         out[H_CODE] = CODE_BRAKE_NONE
     if chosen >= 0:  # the chosen manoeuvre's path, real frame
-        so = _side_out(out, chosen)
+        so = out[HEAD + SIDE_OUT * chosen: HEAD + SIDE_OUT * (chosen + 1)]
         sg = 1.0 if chosen == 0 else -1.0
         segs, nr = _side_path(pre, n_pre, sg, t0, v, st0,
                               (so[O_T], so[O_R1], so[O_R2], so[O_T12], so[O_T22]))
@@ -493,7 +482,7 @@ def steer_point_kernel(ego, road, cfg, obs, pre, n_pre, t0, out):
     ls = np.inf
     orow = obs[crit].copy()
     for side in range(2):
-        so = _side_out(out, side)
+        so = out[HEAD + SIDE_OUT * side: HEAD + SIDE_OUT * (side + 1)]
         if so[O_XCASE] == 0:
             continue
         sg = 1.0 if side == 0 else -1.0

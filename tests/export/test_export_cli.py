@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 
 from swerve.cli import app
 from swerve.export.c_controller import FILES
+from swerve.export.c_planner import PLANNER_FILES
 
 runner = CliRunner()
 
@@ -22,8 +23,9 @@ def test_export_c_json_names_the_files(table, tmp_path):
     lines = [ln for ln in res.stdout.splitlines() if ln.strip()]
     assert len(lines) == 1
     obj = json.loads(lines[0])
-    assert obj == {"out": str(out), "files": [str(out / f) for f in FILES], "designs": 1}
-    assert sorted(p.name for p in out.iterdir()) == sorted(FILES)
+    files = FILES + PLANNER_FILES  # the controller, and the planner beside it
+    assert obj == {"out": str(out), "files": [str(out / f) for f in files], "designs": 1}
+    assert sorted(p.name for p in out.iterdir()) == sorted(files)
     tables = (out / "swerve_cpc_tables.h").read_text()
     assert "90 km/h, mu 0.9" in tables and "compact-sedan" in tables
 

@@ -71,8 +71,17 @@ def threat_scenarios(n: int, seed: int = 0, **kw) -> list:
     return out
 
 
-def bench_plan(n: int = 10000, seed: int = 0) -> dict:
-    """Time full plans (Algorithm 1 included, default steps) over n random threat scenarios."""
+IMPLS = ("python", "c")
+"""The planners ``bench_plan`` times: swerve's own (numba kernel and verdict), the exported C."""
+
+
+def bench_plan(n: int = 10000, seed: int = 0, impl: str = "python") -> dict:
+    """Time full plans (Algorithm 1 included, default steps) over n random threat scenarios;
+    ``impl`` "c": the exported C planner (:func:`bench_plan_c`), the same keys."""
+    if impl == "c":
+        return bench_plan_c(n, seed)[0]
+    if impl != "python":
+        raise ValueError(f"impl must be one of {', '.join(IMPLS)}, got {impl!r}")
     scenarios = threat_scenarios(n, seed)
     for sc in scenarios[:50]:  # warm-up (numba's cache loads on first call)
         plan(*sc)
@@ -93,6 +102,39 @@ def bench_plan(n: int = 10000, seed: int = 0) -> dict:
     return {"plans": len(scenarios), "median_us": float(np.median(us)),
             "p99_us": float(np.percentile(us, 99)), "max_us": float(us.max()),
             "batch_plans_per_s": None}
+
+
+def bench_plan_c(n: int = 10000, seed: int = 0, planner=None) -> tuple[dict, dict]:
+    """:func:`bench_plan` on the exported C planner: each ``swerve_plan`` call timed inside C
+    (the harness ``swerve_planner_bench.c``, ``clock_gettime``; the planner itself makes no
+    system call) over the same scenarios, after a warm-up pass; (the timing, with
+    :func:`bench_plan`'s keys, and the worst case over the plans of each operation count with
+    its bound: ``{name: {"max": ..., "bound": ...}}``, see
+    :func:`swerve.export.c_planner.op_bounds`). ``planner``: a CPlanner built with
+    ``bench=True`` (default: built here)."""
+    from swerve.export.c_planner import COUNTS, CPlanner, op_bounds
+    from swerve.planning.planner import obstacle_rows, straight_prefix
+
+    scenarios = threat_scenarios(n, seed)
+    planner = CPlanner.build(bench=True) if planner is None else planner
+    ego = np.array([sc[0]._row for sc in scenarios])
+    road = np.array([sc[1]._row for sc in scenarios])
+    cfg = np.array([sc[3]._row for sc in scenarios])
+    obs = [obstacle_rows(sc[2]) for sc in scenarios]
+    pre = [straight_prefix(sc[0], sc[1], sc[3].t_start) for sc in scenarios]
+    t0 = np.array([sc[3].t_start for sc in scenarios])
+    k = min(50, len(scenarios))  # warm-up: the code and the work block in the caches
+    planner.time_plans(ego[:k], road[:k], cfg[:k], obs[:k], pre[:k], t0[:k])
+    ns, _, counts = planner.time_plans(ego, road, cfg, obs, pre, t0)
+    us = ns / 1000.0
+    res = {"plans": len(scenarios), "median_us": float(np.median(us)),
+           "p99_us": float(np.percentile(us, 99)), "max_us": float(us.max()),
+           "batch_plans_per_s": None}
+    bounds = [op_bounds(cfg[i], obs[i].shape[0]) for i in range(len(scenarios))]
+    ops = {name: {"max": int(counts[:, i].max()),
+                  "bound": max(b[name] for b in bounds) if name in bounds[0] else None}
+           for i, name in enumerate(COUNTS)}
+    return res, ops
 
 
 if __name__ == "__main__":  # pragma: no cover

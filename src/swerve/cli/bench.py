@@ -53,16 +53,33 @@ def bench_plan(
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     plans: Annotated[int, typer.Option(min=100, help="Random threat scenarios.")] = 10_000,
     seed: Annotated[int, typer.Option(help="Random seed.")] = 0,
+    impl: Annotated[str, typer.Option(
+        help="The planner: python (swerve's numba kernel and verdict) or c (the exported C "
+             "planner, each plan timed inside C).")] = "python",
 ) -> None:
     """Full plans (detection to chosen manoeuvre, Algorithm 1) over random threat scenarios."""
+    from swerve.bench.plan import IMPLS, bench_plan_c
     from swerve.bench.plan import bench_plan as run
 
-    res = run(n=plans, seed=seed)
+    if impl not in IMPLS:
+        _fail(SwerveError(f"--impl must be one of {', '.join(IMPLS)}, got {impl!r}"))
+    ops = None
+    try:
+        if impl == "c":
+            res, ops = bench_plan_c(n=plans, seed=seed)
+        else:
+            res = run(n=plans, seed=seed)
+    except SwerveError as e:
+        _fail(e)
     if json_out:
         _print_json(res)
         return
-    err.print(f"{res['plans']} plans: median {res['median_us']:.1f} us, p99 "
+    err.print(f"{res['plans']} plans ({impl}): median {res['median_us']:.1f} us, p99 "
               f"{res['p99_us']:.1f} us, max {res['max_us']:.1f} us per plan")
+    if ops is not None:
+        err.print("worst case per plan: " + ", ".join(
+            f"{o['max']} {name}" + (f" (bound {o['bound']})" if o["bound"] is not None else "")
+            for name, o in ops.items()))
     if res.get("batch_plans_per_s"):
         err.print(f"batch: {res['batch_plans_per_s']:.0f} plans/s")
 

@@ -40,8 +40,11 @@ def export_c(
 ) -> None:
     """Write the CPC's run-time controller (Fig. 3, eq. 8-11) as C99: swerve_cpc.h,
     swerve_cpc.c and swerve_cpc_tables.h, one design per (speed, friction), the gains scheduled
-    between them; one swerve_cpc_step per 10 ms control period."""
-    from swerve.export import build_table, write_c
+    between them; one swerve_cpc_step per 10 ms control period. Beside it the planner
+    (section III, Algorithm 1): swerve_planner.h and swerve_planner.c, one swerve_plan per
+    detection, its configuration (friction, T_min, T_r, the car, the limits) given at run
+    time."""
+    from swerve.export import build_table, write_c, write_planner
     from swerve.units import kmh_to_mps
 
     try:
@@ -58,7 +61,7 @@ def export_c(
 
             table = build_table(veh, act, [kmh_to_mps(v) for v in speeds], mus,
                                 progress=progress)
-        files = write_c(table, out)
+        files = write_c(table, out) + write_planner(out)
     except SwerveError as e:
         _fail(e)
     except OSError as e:

@@ -5,12 +5,16 @@ discrete coefficients (the gain schedule of eq. 11 over speed and friction, inte
 bilinearly); :mod:`.c_controller` writes the C (``swerve_cpc.h``, ``swerve_cpc.c``,
 ``swerve_cpc_tables.h``); :mod:`.reference` is its schedule in Python (the reference it is
 proven equal to between nodes); :mod:`.c_build` compiles it with the system compiler and
-drives it through ``ctypes``. Floor 3: it imports only errors, units, vehicle, road, control.
+drives it through ``ctypes``. :mod:`.c_planner` is the planner beside it (``swerve_planner.h``,
+``swerve_planner.c``: static sources in ``csrc/``, the numba kernels of section III translated
+operation for operation) and drives it. Floor 3: it imports only errors, units, vehicle, road,
+control and planning.
 """
 
 from swerve.export.c_controller import FILES, write_c
+from swerve.export.c_planner import PLANNER_FILES, write_planner
 from swerve.export.reference import ScheduledCPC
 from swerve.export.table import DT, CPCTable, build_table, schedule, table_from_designs
 
-__all__ = ["DT", "FILES", "CPCTable", "ScheduledCPC", "build_table", "schedule",
-           "table_from_designs", "write_c"]
+__all__ = ["DT", "FILES", "PLANNER_FILES", "CPCTable", "ScheduledCPC", "build_table",
+           "schedule", "table_from_designs", "write_c", "write_planner"]

@@ -50,14 +50,25 @@ def compile_c(src_dir, out: Path | None = None, cc: str | None = None,
     (``-c``). Raises :class:`SwerveError` with the messages if the compiler fails.
     """
     src_dir = Path(src_dir)
+    if out is None:
+        out = src_dir / ("libswerve_cpc.so" if shared else "swerve_cpc.o")
+    return compile_source(src_dir, SOURCE, out, cc=cc, extra=extra, shared=shared)
+
+
+def compile_source(src_dir, source: str | tuple[str, ...], out, cc: str | None = None,
+                   extra: tuple[str, ...] = (), shared: bool = True) -> tuple[Path, str]:
+    """Compile ``source`` (a file name of ``src_dir``, or several) with :data:`CFLAGS` into
+    ``out``; (``out``, compiler messages): a shared library (``-shared -fPIC``, linked with
+    libm) or an object file (``shared`` False: ``-c``, one source). Raises
+    :class:`SwerveError` with the messages on failure."""
+    src_dir = Path(src_dir)
     cc = cc or find_cc()
     if cc is None:
         raise SwerveError("no C compiler found (set CC or install cc)")
-    if out is None:
-        out = src_dir / ("libswerve_cpc.so" if shared else "swerve_cpc.o")
+    sources = (source,) if isinstance(source, str) else tuple(source)
     kind = [*SHARED] if shared else ["-c"]
-    cmd = [cc, *CFLAGS, *extra, *kind, "-I", str(src_dir), str(src_dir / SOURCE), "-o",
-           str(out)]
+    cmd = [cc, *CFLAGS, *extra, *kind, "-I", str(src_dir),
+           *(str(src_dir / s) for s in sources), "-o", str(out)]
     if shared:
         cmd += LIBS
     res = subprocess.run(cmd, capture_output=True, text=True, check=False)
@@ -185,4 +196,5 @@ class CCPCController(Controller):
         return d
 
 
-__all__ = ["CFLAGS", "CCPC", "CCPCController", "compile_c", "find_cc", "header_define"]
+__all__ = ["CFLAGS", "CCPC", "CCPCController", "compile_c", "compile_source", "find_cc",
+           "header_define"]

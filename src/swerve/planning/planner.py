@@ -82,9 +82,10 @@ def plan_from(ego: EgoState, road: RoadLimits, obstacles: Sequence[Obstacle],
     obs = obstacle_rows(obstacles)
     out = np.empty(kn.out_size(len(obstacles)))
     segs = np.empty((pre.shape[0] + 7, kn.NCOL))
-    kn.plan_kernel(ego._row, road._row, config._row, obs, pre, pre.shape[0], t0,
-                   1 if force_threat else 0,
-                   -1 if prefer_side is None else SIDES.index(prefer_side), out, segs)
+    kernels = kn if config.kernels is None else config.kernels  # numba, or the exported C
+    kernels.plan_kernel(ego._row, road._row, config._row, obs, pre, pre.shape[0], t0,
+                        1 if force_threat else 0,
+                        -1 if prefer_side is None else SIDES.index(prefer_side), out, segs)
     return decode(out, segs, ego, road, obstacles, config, pre, t0, obs)
 
 

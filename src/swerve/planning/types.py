@@ -173,10 +173,19 @@ class PlannerConfig:
     latency_s: float = 0.0
     rho_lock: float = math.inf
     lateral_horizon_s: float = 4.0
+    # the planner's implementation: None, swerve's numba kernels (swerve.planning.kernels);
+    # else an object with their plan_kernel and steer_point_kernel (the exported C planner,
+    # swerve.export.c_planner.CPlanner)
+    kernels: object = field(default=None, repr=False, compare=False)
     _row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         _chk("config.mu", self.mu, 0.0, 1.5, lo_open=True)
+        if self.kernels is not None and not all(
+                callable(getattr(self.kernels, f, None))
+                for f in ("plan_kernel", "steer_point_kernel")):
+            raise PlanningError(f"config.kernels must have plan_kernel and steer_point_kernel, "
+                                f"got {type(self.kernels).__name__}")
         _chk("config.latency_s", self.latency_s, 0.0, 5.0, unit="s")
         if isinstance(self.rho_rate_max, bool) or not (
                 isinstance(self.rho_rate_max, int | float) and self.rho_rate_max > 0.0):

@@ -47,7 +47,8 @@ class _Ctx:
             if self.out[kn.H_CRIT] != self.out[kn.H_CRIT]:
                 self._steer = math.nan
             else:
-                self._steer = float(kn.steer_point_kernel(
+                kernels = kn if self.config.kernels is None else self.config.kernels
+                self._steer = float(kernels.steer_point_kernel(
                     self.ego._row, self.road._row, self.config._row, self.obs, self.pre,
                     self.pre.shape[0], self.t0, self.out))
         return _none_if_nan(self._steer)

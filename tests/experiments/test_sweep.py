@@ -112,23 +112,31 @@ def test_a_row_is_the_run_of_its_point(small):
         assert r[k] == s[k], k
 
 
-def test_low_speed_swerves_stay_within_the_steering_rate(monkeypatch):
+@pytest.mark.parametrize("controller", ["cpc", "lqr-preview"])
+def test_low_speed_swerves_stay_within_the_steering_rate(monkeypatch, controller):
     """At 50 km/h a full-grip swerve 20 m ahead at T_min asks the wheel for more than its
-    1 rad/s: the paper's planner (no rate bound) hits the limit and leaves ~0.85 m of tracking
-    error; with the design's curvature-rate bound the swerve is slower, within the limit and
-    tracked to a few cm. (With the scenario's T_min of 1.25 s: --keep-min-period.)"""
+    1 rad/s: the paper's planner (no rate bound) hits the limit, and with the CPC leaves ~0.85 m
+    of tracking error (the LQ preview law, which sees the wheel's rate in its state, 0.08 m);
+    with the design's curvature-rate bound the swerve is slower, within the limit and tracked to
+    a few cm. (With the scenario's T_min of 1.25 s: --keep-min-period.)"""
     import swerve.experiments.run as run_mod
 
-    (r,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,), keep_min_period=True)
+    def run():
+        (row,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,), keep_min_period=True,
+                           controller=controller)
+        return row
+
+    r = run()
     assert r["outcome"] == "avoided" and r["steer_limited_s"] == 0.0
     assert r["peak_steer_rate_radps"] < 1.0 and r["max_tracking_error_m"] < 0.1
     monkeypatch.setattr(run_mod, "curvature_rate_limit", lambda design: float("inf"))
-    (free,) = run_group("paper-scenario-1", 50.0, 0.9, (20.0,), keep_min_period=True)
+    free = run()
     assert free["outcome"] == "avoided" and free["steer_limited_s"] > 0.0
     # on the limit (steer_limited_s) and never past it; the logged peak (10 ms samples of the
     # wheel behind its 2nd-order actuator) approaches 1 rad/s from below
     assert r["peak_steer_rate_radps"] < free["peak_steer_rate_radps"] <= 1.0 + 1e-9
-    assert free["max_tracking_error_m"] > 5.0 * r["max_tracking_error_m"]
+    assert free["max_tracking_error_m"] > (5.0 if controller == "cpc" else 1.5) * r[
+        "max_tracking_error_m"]
 
 
 def test_the_steering_rate_bound_costs_room():
@@ -223,21 +231,21 @@ def test_cli_bad_input_exits_2_naming_it(args, word, tmp_path):
 def test_cli_sweep_with_another_tracker(small, tmp_path):
     """--controller: every point tracked by it, with its own T_min; sweep.json says which."""
     from swerve.control.design import design_cpc
-    from swerve.control.trackers import tracker_design
+    from swerve.control.trackers import DEFAULT_TRACKER, tracker_design
     from swerve.vehicle import ActuatorParams
 
     res = CliRunner().invoke(app, ["sweep", "paper-scenario-1", "--speeds-kmh", "90",
                                    "--gaps-m", "40", "--workers", "1", "--out",
-                                   str(tmp_path), "--json", "--controller", "lqr-preview"])
+                                   str(tmp_path), "--json", "--controller", "cpc"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout.strip().splitlines()[-1])
-    assert out["controller"] == "lqr-preview"
+    assert out["controller"] == "cpc"
     sc = load("paper-scenario-1")
     act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
-    d = tracker_design("lqr-preview", design_cpc(sc.vehicle.params(), act, 25.0, 0.9))
+    d = tracker_design("cpc", design_cpc(sc.vehicle.params(), act, 25.0, 0.9))
     (row,) = out["rows"]
     assert row["outcome"] == "avoided" and row["T_min_s"] == pytest.approx(d.T_min)
-    assert small["controller"] == "cpc"
+    assert small["controller"] == DEFAULT_TRACKER == "lqr-preview"
 
 
 def test_each_point_gets_its_own_design_t_min(small):

@@ -26,7 +26,7 @@ def test_validation_json_matches_the_schema(tmp_path):
         assert r["controller"] in ("cpc", "lqr-preview")
         assert (r["passed"] is None) == (r["maneuver"] == "dlc")
         assert 0.0 < r["max_error_m"] < 1.0
-        assert r["default"] is (r["controller"] == "cpc")  # swerve run's tracker
+        assert r["default"] is (r["controller"] == "lqr-preview")  # swerve run's tracker
     for f in ("validation.md", "validation.html", "max_error_dlc.png", "iso3888_speed.png"):
         assert (tmp_path / f).exists(), f
 

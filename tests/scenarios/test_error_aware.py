@@ -33,11 +33,14 @@ def test_error_aware_clearance_holds_or_it_brakes(kmh, gap, mu, controller):
     assert plain["min_clearance_m"] < plain["y_safe_m"] - 0.01  # what the margin is for
     if s["verdict"] == "avoid":
         assert s["outcome"] == "avoided"
-        assert s["tracking_margin_m"] >= s["predicted_tracking_error_m"] - 0.005
         # where the margin it needed did not fit (braking could not avoid the collision), the
         # run warns and the shortfall is what it may lose in clearance or beyond the road edge
         short = s["tracking_margin_needed_m"] - s["tracking_margin_m"]
         assert (short > 0.005) == any("tracking margin" in w for w in s["warnings"])
+        if short > 0.005:  # the least bad swerve: its own predicted error still clears
+            assert s["predicted_tracking_error_m"] <= s["y_safe_m"] + s["tracking_margin_m"]
+        else:
+            assert s["tracking_margin_m"] >= s["predicted_tracking_error_m"] - 0.005
         assert s["min_clearance_m"] >= s["y_safe_m"] - 0.01 - max(short, 0.0)
         assert s["road_departure_m"] <= max(short, 0.0)
     else:

@@ -42,8 +42,8 @@ def design(
     plant: Annotated[str, typer.Option(help="Plant the planner's ceiling is validated on "
                                             "(the car as simulated).")] = "single-track",
     controller: Annotated[str | None, typer.Option(
-        help="The tracker the planner's T_min and ceiling are for: cpc (swerve run's "
-             "default), lqr-preview or cpc-ff.")] = None,
+        help="The tracker the planner's T_min and ceiling are for: lqr-preview (swerve run's "
+             "default), cpc or cpc-ff.")] = None,
 ) -> None:
     """Design the curvature preview controller: loops, margins, T_r, f_bw and T_min; the
     tracker swerve run follows the plan with (its bandwidth and T_min), and the planner's

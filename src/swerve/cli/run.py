@@ -41,10 +41,9 @@ def run(
              "last-point (act when the last point to brake or steer is about to pass; "
              "CommonRoad default).")] = None,
     controller: Annotated[str | None, typer.Option(
-        help="Tracker: cpc (the paper's CPC, the default), lqr-preview (the speed-scheduled "
-             "LQ preview law: tighter on the design's car, far less robust to another) or "
-             "cpc-ff (the CPC around a model-inversion feedforward); default: the scenario's "
-             "[controller] name.")] = None,
+        help="Tracker: lqr-preview (the speed-scheduled LQ preview law with a 30 ms dead-time "
+             "allowance, the default), cpc (the paper's CPC) or cpc-ff (the CPC around a "
+             "model-inversion feedforward); default: the scenario's [controller] name.")] = None,
     error_aware: Annotated[bool | None, typer.Option(
         "--error-aware/--no-error-aware",
         help="Widen y_safe and the road-edge margin by the tracker's predicted tracking error "

@@ -82,7 +82,7 @@ def sweep(
         "--keep-min-period", help="Keep a TOML scenario's [planner] min_period_s at every "
                                   "point (default: each point's own design's T_min).")] = False,
     controller: Annotated[str | None, typer.Option(
-        help="Tracker of every point: cpc, lqr-preview or cpc-ff (default: the scenario's "
+        help="Tracker of every point: lqr-preview, cpc or cpc-ff (default: the scenario's "
              "[controller] name).")] = None,
 ) -> None:
     """Closed-loop runs of one scenario over speeds, obstacle gaps and frictions: where can

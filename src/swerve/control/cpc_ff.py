@@ -1,4 +1,4 @@
-"""``cpc-ff``, swerve's default tracker: the paper's CPC around a model-inversion feedforward.
+"""``cpc-ff``: the paper's CPC around a model-inversion feedforward.
 
 delta = delta_ff(s) + R_r(z) (r_model(s) - r) + R_e(z) (0 - e_cg)
 

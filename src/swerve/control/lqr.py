@@ -19,8 +19,8 @@ class ScheduledLQRPreview(LQRPreviewController):
     name = "lqr-preview"
 
     def __init__(self, design) -> None:
-        lp = design.loops()  # the design-speed loop: its model and gains
-        super().__init__(lp.model, lp.K, lp.h, design.vehicle.max_steer,
+        K, h = design.gains(design.v)  # its model (with the dead-time allowance), the gains
+        super().__init__(design.controller_model(), K, h, design.vehicle.max_steer,
                          design.vehicle.max_steer_rate)
         self.design = design
         self._v_gains = design.v

@@ -1,16 +1,31 @@
 """The trackers ``swerve run`` can follow a plan with, built from a CPC design, by name.
 
-``cpc`` (the default) is the paper's curvature preview controller (:mod:`swerve.control.cpc`).
-``lqr-preview`` is the speed-scheduled LQ preview law designed beside it
-(:mod:`swerve.control.design.lqr`): on the design's own car it meets the paper's tracking
-claims where the CPC does not (wide bend 11.8 cm at 90 km/h against 23.9; the double lane
-change 2.4-3.7 cm against the look-ahead baseline's 7.4-10.5; ``paper-scenario-1`` 0.11 m on
-the built-in plant and 0.05 m on the CommonRoad MB car against 0.18 and 0.16), but it is not
-robust to a car that differs from its design: measured on ``paper-scenario-1`` (designed for
-mu 0.9), an actuator 50 ms slower than designed for leaves 4.6 m of error at mu 0.9 (the CPC
-0.24 m) and a road of mu 0.8 3.6 m (the CPC 0.29 m); it is also not stable on every tyre the
-error-aware margin assumes (a front axle 1.5 times stiffer than designed for at 90 km/h). So
-the default stays the robust CPC and ``lqr-preview`` is the choice where the car is known.
+``lqr-preview`` (the default) is the speed-scheduled LQ preview law designed beside the CPC
+(:mod:`swerve.control.design.lqr`), its gains designed for the actuator's dead time plus
+``DEAD_TIME_ALLOWANCE_S`` (30 ms) with a command-rate weight. ``cpc`` is the paper's curvature
+preview controller (:mod:`swerve.control.cpc`). Measured (single-track plant unless named):
+the wide bend 1.5 / 4.7 / 8.7 / 18.7 cm at 70 / 80 / 85 / 90 km/h (the CPC 13.6 / 12.9 / 26.6
+/ 23.9), the double lane change 7.0-7.5 cm at 50-90 km/h (the look-ahead baseline 7.4 / 8.1 /
+9.3 / 10.0 / 10.5 at 50 / 60 / 70 / 80 / 90 km/h, the CPC 6.7-16.7), ``paper-scenario-1``
+0.108 m on the built-in plant and 0.109 m on the CommonRoad MB car (the CPC 0.176 and 0.162).
+On ``paper-scenario-1`` at 25 m with each design's own T_min (designed for mu 0.9 and the
+paper's 0.06 s actuator; the car differs), the largest tracking error [m]:
+
+=====================  =====  ===========  ===================================
+car                    cpc    lqr-preview  the LQ law without the allowance
+=====================  =====  ===========  ===================================
+as designed            0.175  0.104        0.202
+no dead time           0.224  0.154        0.128
+dead time 0.09 s       0.187  0.160        5.9 (spins)
+dead time 0.11 s       0.243  0.427        3.1 (spins)
+dead time 0.12 s       0.318  4.8 (spins)  4.9 (spins)
+road mu 0.8            0.289  0.263        3.4 (spins)
+tyre stiffness x 0.7   0.448  0.366        0.832
+=====================  =====  ===========  ===================================
+
+So the default is tighter than the CPC on the design's car, on a slipperier road, on softer
+tyres and up to an actuator 30 ms slower than designed for; beyond that the CPC degrades more
+gracefully (``swerve design`` states the allowance).
 ``cpc-ff`` adds the model-inversion feedforward (:mod:`swerve.control.cpc_ff`), exact in the
 tyres' linear range but violent at the limit (its inverse of the CoG path asks the car's lightly
 damped zero dynamics: 0.27 m on scenario 1). Each has its own bandwidth, and so T_min, computed
@@ -25,7 +40,7 @@ from swerve.errors import ParameterError
 
 TRACKERS = ("cpc", "lqr-preview", "cpc-ff")
 """Tracker names ``[controller] name`` and ``swerve run --controller`` accept."""
-DEFAULT_TRACKER = "cpc"
+DEFAULT_TRACKER = "lqr-preview"
 """The tracker of a run that names none."""
 MODELLED = ("cpc", "lqr-preview")
 """Trackers whose closed loop the error-aware planner predicts (and validates a ceiling for)."""

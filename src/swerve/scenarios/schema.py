@@ -173,7 +173,8 @@ class PlannerTable(_Strict):
 
 
 class ControllerTable(_Strict):
-    """``[controller]``: the tracker that follows the plan (None: the default, ``cpc``)."""
+    """``[controller]``: the tracker that follows the plan (None: the default,
+    ``lqr-preview``)."""
 
     name: Literal["cpc", "lqr-preview", "cpc-ff"] | None = None
 

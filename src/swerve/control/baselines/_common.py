@@ -133,6 +133,16 @@ class DelayedModel:
         self.Xs, self.Us = sol[:N], float(sol[N])
 
 
+def estimator_row(est: DelayedModel, n: int) -> np.ndarray:
+    """The actuator row of ``est`` (delta_w' at the next step from delta_w, delta_w' and the
+    past commands) on a law's state of n entries: zero on the vehicle states and past est's
+    command memory."""
+    row = np.zeros(n)
+    m = min(n, est.n)
+    row[4:m] = est.Phi[est.I_DDELTA, 4:m]
+    return row
+
+
 def limit(d: float, prev: float, max_steer: float, max_step: float) -> float:
     """``d`` clipped to +/-max_steer and to +/-max_step around ``prev``."""
     lo = prev - max_step

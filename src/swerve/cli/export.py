@@ -1,4 +1,5 @@
-"""``swerve export c``: the designed CPC's run-time controller as dependency-free C99."""
+"""``swerve export c``: the designed tracker's run-time (``lqr-preview``, swerve run's default,
+or the paper's CPC) as dependency-free C99, the planner beside it."""
 
 from __future__ import annotations
 
@@ -9,7 +10,9 @@ from typing import Annotated
 import typer
 
 from swerve.cli.app import _fail, _print_json, app, err
+from swerve.control.trackers import DEFAULT_TRACKER
 from swerve.errors import SwerveError
+from swerve.units import mps_to_kmh
 
 export_app = typer.Typer(no_args_is_help=True, help="The designed controller for the car: "
                          "generated code, equal to swerve's own runtime.")
@@ -19,8 +22,8 @@ DEFAULT_SCHEDULE = "30:160:10"
 """Speeds [km/h] of the gain schedule unless --speed-kmh or --schedule says otherwise."""
 DEFAULT_MU = "0.3:1.0:0.1"
 """Frictions of the gain schedule unless --mu says otherwise."""
-EXPORTABLE = ("cpc",)
-"""The trackers ``swerve export c`` can write."""
+EXPORTABLE = ("lqr-preview", "cpc")
+"""The trackers ``swerve export c`` can write (the default: swerve run's, DEFAULT_TRACKER)."""
 
 
 @export_app.command("c")
@@ -35,15 +38,20 @@ def export_c(
     mu: Annotated[str, typer.Option(
         help="Road frictions of the schedule: START:STOP:STEP or a list.")] = DEFAULT_MU,
     actuator_delay: Annotated[float, typer.Option(help="Actuator delay T_act [s].")] = 0.06,
-    controller: Annotated[str, typer.Option(help="The tracker to export: cpc.")] = "cpc",
+    controller: Annotated[str, typer.Option(
+        help=f"The tracker to export: {' or '.join(EXPORTABLE)} (default: swerve run's, "
+             f"{DEFAULT_TRACKER}).")] = DEFAULT_TRACKER,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Write the CPC's run-time controller (Fig. 3, eq. 8-11) as C99: swerve_cpc.h,
-    swerve_cpc.c and swerve_cpc_tables.h, one design per (speed, friction), the gains scheduled
-    between them; one swerve_cpc_step per 10 ms control period. Beside it the planner
-    (section III, Algorithm 1): swerve_planner.h and swerve_planner.c, one swerve_plan per
-    detection, its configuration (friction, T_min, T_r, the car, the limits) given at run
-    time."""
+    """Write the tracker's run-time as C99. lqr-preview (swerve run's default): swerve_lqr.h,
+    swerve_lqr.c and swerve_lqr_tables.h, one LQ preview design per friction at the top speed
+    (its schedule spans the speeds), its gains at the design's speeds and at every speed given,
+    linear in speed and in friction between them; one swerve_lqr_step per 10 ms control
+    period. cpc: the CPC's (Fig. 3, eq. 8-11) swerve_cpc.h, swerve_cpc.c and
+    swerve_cpc_tables.h, one design per (speed, friction), the gains scheduled between them;
+    one swerve_cpc_step per period. Beside either the planner (section III, Algorithm 1):
+    swerve_planner.h and swerve_planner.c, one swerve_plan per detection, its configuration
+    (friction, T_min, T_r, the car, the limits) given at run time."""
     from swerve.export import build_table, write_c, write_planner
     from swerve.units import kmh_to_mps
 
@@ -51,6 +59,10 @@ def export_c(
         veh, act, speeds, mus = _inputs(vehicle, speed_kmh, schedule, mu, actuator_delay,
                                         controller)
         from rich.progress import Progress
+
+        if controller == "lqr-preview":
+            _export_lqr(veh, act, [kmh_to_mps(v) for v in speeds], mus, out, json_out)
+            return
 
         with Progress(console=err, transient=True) as bar:
             task = bar.add_task(f"designing {len(speeds) * len(mus)} CPCs", total=None)
@@ -74,6 +86,37 @@ def export_c(
         err.print(f"wrote {f}")
     err.print(f"{table.size} designs: {len(speeds)} speed(s) x {len(mus)} friction(s); "
               f"R_r of order {table.nr}")
+
+
+def _export_lqr(veh, act, speeds, mus, out: Path, json_out: bool) -> None:
+    """``--controller lqr-preview``: design, write swerve_lqr.* and the planner, report."""
+    from rich.progress import Progress
+
+    from swerve.export import build_lqr_table, write_lqr, write_planner
+
+    try:
+        with Progress(console=err, transient=True) as bar:
+            task = bar.add_task(f"designing {len(mus)} LQ preview trackers", total=None)
+
+            def progress(done: int, total: int) -> None:
+                bar.update(task, total=total, completed=done,
+                           description=f"designing: {done}/{total}")
+
+            table = build_lqr_table(veh, act, speeds, mus, progress=progress)
+        files = write_lqr(table, out) + write_planner(out)
+    except SwerveError as e:
+        _fail(e)
+    except OSError as e:
+        _fail(SwerveError(f"--out: cannot write {out}: {e}"))
+    if json_out:
+        _print_json({"out": str(out), "files": [str(f) for f in files],
+                     "designs": table.size})
+        return
+    for f in files:
+        err.print(f"wrote {f}")
+    err.print(f"{table.size} LQ preview design(s) at {mps_to_kmh(table.v_design):g} km/h, one "
+              f"per friction; gains at {len(table.speeds)} speed(s), {table.n_states} states, "
+              f"{table.n_h} preview samples")
 
 
 def _inputs(vehicle, speed_kmh, schedule, mu, actuator_delay, controller):

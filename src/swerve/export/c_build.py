@@ -5,7 +5,9 @@
 :class:`CCPC` loads it and mirrors its structs; :class:`CCPCController` is the C controller as a
 swerve :class:`~swerve.control.base.Controller`, so that the closed loop
 (:func:`swerve.sim.simulate`) can fly it, reading the path's curvature at the preview point with
-the C's own ``swerve_cpc_path_curvature``. The standard library only: no cffi.
+the C's own ``swerve_cpc_path_curvature``. :func:`compile_lqr`, :class:`CLQR` and
+:class:`CLQRController` do the same for the ``lqr-preview`` tracker (``swerve_lqr.c``). The
+standard library only: no cffi.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from swerve.control.base import Controller, Measurement
+from swerve.control.baselines._common import V_FLOOR
 from swerve.errors import SwerveError
 from swerve.export.c_controller import HEADER, SOURCE
 from swerve.export.table import NE, coeff_fields
@@ -196,5 +199,136 @@ class CCPCController(Controller):
         return d
 
 
-__all__ = ["CFLAGS", "CCPC", "CCPCController", "compile_c", "compile_source", "find_cc",
-           "header_define"]
+# ------------------------------------------------------------------- lqr-preview (swerve_lqr)
+def compile_lqr(src_dir, out: Path | None = None, cc: str | None = None,
+                extra: tuple[str, ...] = (), shared: bool = True) -> tuple[Path, str]:
+    """Compile ``swerve_lqr.c`` of ``src_dir`` like :func:`compile_c` does the CPC's."""
+    from swerve.export.c_lqr import LQR_SOURCE
+
+    src_dir = Path(src_dir)
+    if out is None:
+        out = src_dir / ("libswerve_lqr.so" if shared else "swerve_lqr.o")
+    return compile_source(src_dir, LQR_SOURCE, out, cc=cc, extra=extra, shared=shared)
+
+
+class CLQR:
+    """The generated LQ preview library through ctypes: its structs and functions."""
+
+    def __init__(self, lib_path, src_dir) -> None:
+        from swerve.export.c_lqr import LQR_HEADER
+
+        text = (Path(src_dir) / LQR_HEADER).read_text()
+
+        def define(name: str) -> int:
+            m = re.search(rf"^#define {re.escape(name)} (\d+)\b", text, re.MULTILINE)
+            if m is None:
+                raise SwerveError(f"{LQR_HEADER} defines no {name}")
+            return int(m.group(1))
+
+        self.nx, self.n_h = define("SWERVE_LQR_NX"), define("SWERVE_LQR_N_H")
+        d, b = ctypes.c_double, ctypes.c_bool
+        self.Gains = _struct("swerve_lqr_gains", [("K", d * self.nx), ("h", d * self.n_h),
+                                                  ("row", d * self.nx), ("gam", d)])
+        self.Config = _struct("swerve_lqr_config", [("max_steer", d), ("max_steer_rate", d)])
+        self.Input = _struct("swerve_lqr_input", [
+            *((n, d) for n in ("v", "v_y", "r", "dpsi", "e_cg", "delta", "mu")),
+            ("kappa", d * self.n_h)])
+        self.State = _struct("swerve_lqr_state", [
+            ("g", self.Gains), ("v_gains", d), ("mu_gains", d), ("x", d * self.nx),
+            ("dd", d), ("prev", d), ("u_preview", d), ("u_raw", d), ("limited", b),
+            ("fault", b)])
+        self.lib = lib = ctypes.CDLL(str(lib_path))
+        P = ctypes.POINTER
+        sig = {
+            "swerve_lqr_init": (None, [P(self.State), P(self.Config), d, d]),
+            "swerve_lqr_reset": (b, [P(self.State), d, d]),
+            "swerve_lqr_prime": (b, [P(self.State), d]),
+            "swerve_lqr_step": (d, [P(self.State), P(self.Config), P(self.Input)]),
+            "swerve_lqr_preview_read": (None, [P(d), P(d), ctypes.c_size_t, d, d, P(d)]),
+            "swerve_lqr_schedule": (None, [d, d, P(self.Gains)]),
+        }
+        for name, (res, args) in sig.items():
+            f = getattr(lib, name)
+            f.restype, f.argtypes = res, args
+
+    def schedule(self, v: float, mu: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """``swerve_lqr_schedule``: (K, h, row, gam)."""
+        g = self.Gains()
+        self.lib.swerve_lqr_schedule(v, mu, ctypes.byref(g))
+        return np.array(g.K), np.array(g.h), np.array(g.row), g.gam
+
+    def preview_read(self, s: np.ndarray, kappa: np.ndarray, s_cg: float, v: float
+                     ) -> np.ndarray:
+        """``swerve_lqr_preview_read`` on float64 arrays: the n_h curvature samples."""
+        s = np.ascontiguousarray(s, dtype=np.float64)
+        kappa = np.ascontiguousarray(kappa, dtype=np.float64)
+        out = (ctypes.c_double * self.n_h)()
+        P = ctypes.POINTER(ctypes.c_double)
+        self.lib.swerve_lqr_preview_read(s.ctypes.data_as(P), kappa.ctypes.data_as(P),
+                                         min(len(s), len(kappa)), s_cg, v, out)
+        return np.array(out)
+
+
+class CLQRController(Controller):
+    """The generated C LQ preview tracker flown as a swerve tracker: ``step`` fills the input's
+    preview window with ``swerve_lqr_preview_read`` on the path, then ``swerve_lqr_step``.
+    ``reset(path, v)`` starts a run with the gains read at ``v0`` (None: at ``v``)."""
+
+    name = "lqr-preview-c"
+
+    def __init__(self, clqr: CLQR, mu: float, v0: float | None = None,
+                 max_steer: float | None = None, max_steer_rate: float | None = None,
+                 dt: float = 0.01) -> None:
+        super().__init__(dt)
+        self.c = clqr
+        self.mu = float(mu)
+        self.v0 = v0
+        self.state = clqr.State()
+        self.cfg = clqr.Config()
+        self.inp = clqr.Input()
+        v_init = 0.0 if v0 is None else v0
+        clqr.lib.swerve_lqr_init(ctypes.byref(self.state), ctypes.byref(self.cfg), v_init,
+                                 self.mu)
+        if max_steer is not None:
+            self.cfg.max_steer = max_steer
+        if max_steer_rate is not None:
+            self.cfg.max_steer_rate = max_steer_rate
+        self._P = ctypes.POINTER(ctypes.c_double)
+        self._kappa = ctypes.cast(self.inp.kappa, self._P)
+
+    def reset(self, path, v: float) -> None:
+        self.c.lib.swerve_lqr_reset(ctypes.byref(self.state),
+                                    float(v) if self.v0 is None else self.v0, self.mu)
+        self.set_path(path)
+        self.r_ref = 0.0
+        self.kappa_ref = 0.0
+
+    def set_path(self, path) -> None:
+        self.path = path
+        self._s = np.ascontiguousarray(path.s, dtype=np.float64)
+        self._k = np.ascontiguousarray(path.kappa, dtype=np.float64)
+        self._ps = self._s.ctypes.data_as(self._P)
+        self._pk = self._k.ctypes.data_as(self._P)
+        self._n = min(len(self._s), len(self._k))
+
+    def prime(self, delta: float) -> None:
+        """``swerve_lqr_prime``: steady cornering at the command ``delta``."""
+        if not self.c.lib.swerve_lqr_prime(ctypes.byref(self.state), delta):
+            raise ValueError("swerve_lqr_prime: the command is not finite")
+
+    def step(self, m: Measurement) -> float:
+        lib = self.c.lib
+        inp = self.inp
+        lib.swerve_lqr_preview_read(self._ps, self._pk, self._n, m.s, m.v, self._kappa)
+        inp.v, inp.v_y, inp.r, inp.dpsi = m.v, m.v_y, m.r, m.dpsi
+        inp.e_cg, inp.delta, inp.mu = m.e_cg, m.delta, self.mu
+        d = lib.swerve_lqr_step(ctypes.byref(self.state), ctypes.byref(self.cfg),
+                                ctypes.byref(inp))
+        vf = m.v if m.v > V_FLOOR else V_FLOOR  # as the Python tracker logs it
+        self.kappa_ref = m.kappa
+        self.r_ref = vf * m.kappa
+        return d
+
+
+__all__ = ["CFLAGS", "CCPC", "CLQR", "CCPCController", "CLQRController", "compile_c",
+           "compile_lqr", "compile_source", "find_cc", "header_define"]

@@ -22,8 +22,10 @@ from __future__ import annotations
 
 import ast
 import ctypes
+import hashlib
 import math
 import operator
+import os
 import re
 import shutil
 import tempfile
@@ -358,12 +360,64 @@ class CPlanner:
 
 
 _DEFAULT: list[CPlanner] = []
+CACHE_ENV = "SWERVE_CACHE_DIR"
+"""Environment variable naming the cache folder of compiled code (default: ``$XDG_CACHE_HOME``
+or ``~/.cache``, then ``swerve``)."""
+
+
+def cache_dir() -> Path:
+    """Where compiled planners are kept: ``$SWERVE_CACHE_DIR``, else ``$XDG_CACHE_HOME/swerve``,
+    else ``~/.cache/swerve``."""
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "swerve"
+
+
+def _build_key(cc: str) -> str:
+    """A digest of what the library depends on: the sources, the compiler, the flags."""
+    from swerve.export.c_build import CFLAGS, LIBS, SHARED
+
+    h = hashlib.sha256()
+    for name in PLANNER_FILES:
+        h.update((CSRC / name).read_bytes())
+    h.update(" ".join((cc, *CFLAGS, *SHARED, *LIBS)).encode())
+    return h.hexdigest()[:16]
+
+
+def cached_planner(cc: str | None = None, directory=None) -> CPlanner:
+    """The compiled planner, built on first use into the cache (:func:`cache_dir`, or
+    ``directory``) under a digest of its sources, compiler and flags, and loaded from there
+    afterwards (a changed source or compiler builds anew)."""
+    from swerve.export.c_build import find_cc
+
+    cc = cc or find_cc()
+    if cc is None:
+        raise SwerveError("no C compiler found (set CC or install cc) for the C planner")
+    root = Path(directory) if directory is not None else cache_dir()
+    d = root / f"planner-{_build_key(cc)}"
+    lib = d / "libswerve_planner.so"
+    if lib.exists():
+        return CPlanner(lib, d)
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".planner-", dir=root))  # then renamed: atomic
+    try:
+        CPlanner.build(tmp, cc=cc)
+        try:
+            tmp.rename(d)
+        except OSError:  # another process got there first: use its library
+            shutil.rmtree(tmp, ignore_errors=True)
+        return CPlanner(lib, d)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
 
 
 def default_planner() -> CPlanner:
-    """One planner per process, built on first use in a temporary folder."""
+    """One planner per process: :func:`cached_planner` on first use."""
     if not _DEFAULT:
-        _DEFAULT.append(CPlanner.build())
+        _DEFAULT.append(cached_planner())
     return _DEFAULT[0]
 
 
@@ -382,6 +436,7 @@ def plan_c(ego, road, obstacles: Sequence, config, *, prefix: np.ndarray | None 
                      validate=validate)
 
 
-__all__ = ["BENCH_SOURCE", "COUNTS", "CSRC", "CPlanner", "ERRORS", "PLANNER_FILES",
-           "PLANNER_HEADER", "PLANNER_SOURCE", "default_planner", "expected_defines",
-           "header_defines", "layout_mismatches", "op_bounds", "plan_c", "write_planner"]
+__all__ = ["BENCH_SOURCE", "CACHE_ENV", "COUNTS", "CSRC", "CPlanner", "ERRORS",
+           "PLANNER_FILES", "PLANNER_HEADER", "PLANNER_SOURCE", "cache_dir", "cached_planner",
+           "default_planner", "expected_defines", "header_defines", "layout_mismatches",
+           "op_bounds", "plan_c", "write_planner"]

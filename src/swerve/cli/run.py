@@ -49,6 +49,10 @@ def run(
         help="Widen y_safe and the road-edge margin by the tracker's predicted tracking error "
              "(default: the scenario's [planner] error_aware, true unless it says "
              "otherwise).")] = None,
+    planner_impl: Annotated[str, typer.Option(
+        help="The planner: python (swerve's numba kernels) or c (the exported C planner, "
+             "compiled on first use with the system compiler and cached), the same "
+             "plans.")] = "python",
 ) -> None:
     """Run a scenario: design, detect, plan, re-plan, track, brake; write the report.
 
@@ -56,8 +60,11 @@ def run(
     modelled range before the end, outcome plant_error); 2 for invalid input, or a CommonRoad
     scenario the planner cannot represent.
     """
-    from swerve.experiments.run import run_case
+    from swerve.experiments.run import PLANNER_IMPLS, run_case
 
+    if planner_impl not in PLANNER_IMPLS:
+        _fail(SwerveError(f"--planner-impl must be one of {', '.join(PLANNER_IMPLS)}, got "
+                          f"{planner_impl!r}"))
     case = _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacle_size,
                       no_file_obstacles, duration_s, trigger, controller, error_aware)
     name = case.name
@@ -71,11 +78,12 @@ def run(
         from swerve.report.output import write_data
 
         with _Progress(name) as prog:
-            res = run_case(case, plant, progress=prog.update,
+            res = run_case(case, plant, progress=prog.update, planner_impl=planner_impl,
                            on_judged=lambda r: write_data(r, out_dir))
             static = None
             if case.commonroad is None and name == "paper-fig20":
-                static = run_case(case, plant, static_only=True, progress=prog.update)
+                static = run_case(case, plant, static_only=True, progress=prog.update,
+                                  planner_impl=planner_impl)
     except SwerveError as e:
         _fail(e)
     report = _write_run(res, out_dir, static)

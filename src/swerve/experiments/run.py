@@ -22,6 +22,7 @@ import numpy as np
 from swerve.control.design import design_cpc
 from swerve.control.design.steering import curvature_lock_limit, curvature_rate_limit
 from swerve.control.trackers import DEFAULT_TRACKER, MODELLED, tracker, tracker_design
+from swerve.errors import ParameterError
 from swerve.planning import PlannerConfig
 from swerve.road import ReferencePath
 from swerve.scenarios.case import (  # noqa: F401  (re-exported: the run's public names)
@@ -79,7 +80,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
              supervisor_factory: SupervisorFactory | None = None,
              progress=None, oracles: bool = True, design=None,
              on_judged: Callable[[RunResult], object] | None = None,
-             perturb: Perturbation | None = None) -> RunResult:
+             perturb: Perturbation | None = None, planner_impl: str = "python") -> RunResult:
     """Design, simulate and judge one case; ``static_only`` swaps in the Fig. 20 plan.
 
     ``supervisor_factory`` replaces swerve's planning layer (None: :class:`Supervisor`).
@@ -91,7 +92,9 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     ``perturb``: how the car, its sensors and the tracks differ from the design's
     (:class:`swerve.sim.perturb.Perturbation`, a campaign's mismatch axes); with it ``design``
     may be for another friction than the road's (the controller and the planner assume the
-    design's).
+    design's). ``planner_impl``: ``python`` (swerve's numba kernels) or ``c`` (the exported C
+    planner, :func:`swerve.export.c_planner.default_planner`: compiled on first use with the
+    system compiler and kept in the user's cache), the same plans.
     """
     sc = case.scenario
     vehicle = sc.vehicle.params()
@@ -102,6 +105,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     tdesign = tracker_design(name, design)
     plant_name = plant or sc.plant.model
     config, ceiling = _planner_config(sc, name, tdesign, plant_name, design.mu)
+    config = _with_impl(config, planner_impl)
     duration = case.duration
     lane = _initial_reference(case, vehicle)
     ctrl = tracker(name, tdesign)
@@ -174,6 +178,24 @@ def _planner_config(sc: Scenario, name: str, tdesign, plant_name: str, mu: float
     return config, ceiling
 
 
+PLANNER_IMPLS = ("python", "c")
+"""The planner implementations a run can plan with (``swerve run --planner-impl``)."""
+
+
+def _with_impl(config: PlannerConfig, impl: str) -> PlannerConfig:
+    """``config`` planning with the implementation ``impl`` (:data:`PLANNER_IMPLS`)."""
+    if impl not in PLANNER_IMPLS:
+        raise ParameterError(f"planner_impl must be one of {', '.join(PLANNER_IMPLS)}, "
+                             f"got {impl!r}")
+    if impl == "python":
+        return config
+    import dataclasses
+
+    from swerve.export.c_planner import default_planner
+
+    return dataclasses.replace(config, kernels=default_planner())
+
+
 def _supervisor(case: Case, vehicle, tdesign, config, ctrl, static_only: bool,
                 supervisor_factory):
     """The planning layer of the run: swerve's (with the Fig. 20 plan for ``static_only``) or
@@ -204,4 +226,4 @@ def run_scenario(sc: Scenario, plant: str | None = None, *, static_only: bool = 
     return run_case(case_from_scenario(sc), plant, static_only=static_only, progress=progress)
 
 
-__all__ = ["SETTLE_S", "planner_latency", "run_case", "run_scenario"]
+__all__ = ["PLANNER_IMPLS", "SETTLE_S", "planner_latency", "run_case", "run_scenario"]

@@ -107,6 +107,7 @@ SUMMARY_FIELDS = {
     "braking_deceleration_mps2": "what this car's brakes deliver, as the planner assumed",
     "brake_released_s": "times [s] a brake was released once the threat was gone",
     "planner_latency_ms": "the latency a plan takes effect after [ms] ([planner] latency_ms)",
+    "planner_impl": "python (swerve's numba kernels) or c (the exported C planner) planned",
     "warnings": "what the reader must know (least-bad swerves, slow plans, lost grip)",
     "vehicle": "the ego footprint: length_m, width_m",
     "plant": "the plant the run flew",
@@ -260,6 +261,7 @@ def _summary(case, res, design, vehicle, log, plant_name, tdesign, ego, clr, hit
         "brake_released_s": list(log.released_at),
         "planner_latency_ms": (None if log.latency_s is None
                                else 1000.0 * log.latency_s),
+        "planner_impl": "python" if log.config.kernels is None else "c",
         "warnings": _warnings(log, lat, needs) + _slip_warning(metrics.peak_beta_deg),
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
         "plant": plant_name,

@@ -1,0 +1,75 @@
+"""``swerve run --planner-impl c``: a whole scenario planned by the compiled C planner, the
+same run as the numba kernels'; the library compiled once into the user's cache."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from swerve.cli import app
+from swerve.export import c_planner
+from swerve.export.c_build import find_cc
+
+pytestmark = pytest.mark.skipif(find_cc() is None, reason="no C compiler")
+
+# what differs between two runs of the same plans: the measured compute time, and the name
+DIFFERS = {"plan_latency_us", "planner_impl", "warnings"}
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv(c_planner.CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setattr(c_planner, "_DEFAULT", [])
+    return tmp_path / "cache"
+
+
+def test_the_planner_is_compiled_once_into_the_cache(cache):
+    first = c_planner.cached_planner()
+    (d,) = cache.iterdir()
+    assert d.name.startswith("planner-") and first.lib_path.parent == d
+    mtime = first.lib_path.stat().st_mtime_ns
+    again = c_planner.cached_planner()
+    assert again.lib_path == first.lib_path and again.lib_path.stat().st_mtime_ns == mtime
+    assert [p.name for p in cache.iterdir()] == [d.name]  # nothing rebuilt beside it
+    assert c_planner.default_planner().lib_path == first.lib_path
+
+
+def test_another_compiler_or_source_builds_anew(cache, monkeypatch):
+    a = c_planner._build_key(find_cc())
+    assert c_planner._build_key(find_cc() + " ") != a  # the compiler is in the key
+    real = c_planner.CSRC
+    alt = cache.parent / "csrc"
+    alt.mkdir()
+    for name in c_planner.PLANNER_FILES:
+        (alt / name).write_bytes((real / name).read_bytes())
+    (alt / c_planner.PLANNER_SOURCE).write_text(
+        (real / c_planner.PLANNER_SOURCE).read_text() + "\n/* changed */\n")
+    monkeypatch.setattr(c_planner, "CSRC", alt)
+    assert c_planner._build_key(find_cc()) != a
+
+
+@pytest.mark.parametrize("scenario, plant", [("paper-scenario-1", "single-track"),
+                                             ("paper-scenario-2", "commonroad-mb")])
+def test_a_run_planned_in_c_is_the_run_planned_in_python(cache, tmp_path, scenario, plant):
+    def run(impl):
+        res = CliRunner().invoke(app, ["run", scenario, "--plant", plant, "--json",
+                                       "--planner-impl", impl, "--out", str(tmp_path / impl)])
+        assert res.exit_code in (0, 1), res.output
+        return json.loads(res.stdout.strip().splitlines()[-1])
+
+    py, c = run("python"), run("c")
+    assert py["planner_impl"] == "python" and c["planner_impl"] == "c"
+    for s in (py, c):  # the drivability checker's own compute time
+        s["oracles"]["commonroad"].pop("check_time_s")
+    assert {k: v for k, v in c.items() if k not in DIFFERS} == {
+        k: v for k, v in py.items() if k not in DIFFERS}
+    # a warning about a slow plan depends on the compute time; the others are the plans'
+    slow = "to compute, more than"
+    assert [w for w in c["warnings"] if slow not in w] == [
+        w for w in py["warnings"] if slow not in w]
+    assert (tmp_path / "c" / "summary.json").exists()
+
+
+def test_an_unknown_planner_impl_is_refused():
+    res = CliRunner().invoke(app, ["run", "paper-scenario-1", "--planner-impl", "rust"])
+    assert res.exit_code == 2 and "--planner-impl" in res.output

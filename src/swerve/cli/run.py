@@ -49,10 +49,8 @@ def run(
         help="Widen y_safe and the road-edge margin by the tracker's predicted tracking error "
              "(default: the scenario's [planner] error_aware, true unless it says "
              "otherwise).")] = None,
-    planner_impl: Annotated[str, typer.Option(
-        help="The planner: python (swerve's numba kernels) or c (the exported C planner, "
-             "compiled on first use with the system compiler and cached), the same "
-             "plans.")] = "python",
+    planner_impl: Annotated[str, typer.Option(help="The planner: python (numba kernels) or c "
+                                              "(the exported C, compiled once).")] = "python",
 ) -> None:
     """Run a scenario: design, detect, plan, re-plan, track, brake; write the report.
 

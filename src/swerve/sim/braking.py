@@ -1,7 +1,7 @@
 """What full braking delivers on a plant, in the planner's brake model.
 
 The planner predicts braking with a dead time, a jerk-limited ramp and then a constant
-deceleration a (``planning.kernels.brake_state``), a = mu g by default. A plant need not
+deceleration a (:func:`swerve.vehicle.actuator.brake_state`), a = mu g by default. A plant need not
 deliver mu g: the CommonRoad MB car's tyres and ABS stop it from 90 km/h at mu 0.9 in 47.4 m,
 not the 41.5 m of 0.9 g. :func:`braking_deceleration` runs the plant (a copy) to a standstill
 on a straight road and returns the a for which the planner's model stops in the same
@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 
 from swerve.planning import kernels as kn
+from swerve.vehicle.actuator import BrakeParams
 
 V_CALIBRATE = 25.0
 """Speed [m/s] the stop is measured from (90 km/h)."""
@@ -24,7 +25,7 @@ _CACHE: dict[tuple, float] = {}
 
 def model_stop_distance(v: float, a: float, delay: float, jerk: float) -> float:
     """Stopping distance [m] of the planner's brake model from v at deceleration a."""
-    return float(kn.brake_state(kn.brake_time_to(v, 0.0, a, delay, jerk), v, a, delay, jerk)[0])
+    return BrakeParams(delay, jerk).stopping_distance(v, a)
 
 
 def measured_stop_distance(plant, v: float = V_CALIBRATE) -> float:

@@ -14,7 +14,11 @@ Every model of the actuator uses the pieces below, each written once:
 - :func:`clip_command` (the command to the angle limit) and :func:`limit_state` (rate limit,
   then the angle stop);
 - :func:`brake_target` (min(request, mu g)) and :func:`brake_ramp` (dead time, then the jerk-
-  limited ramp to it), which :class:`BrakeParams` uses too.
+  limited ramp to it), which :class:`BrakeParams` uses too; :func:`brake_state` (distance and
+  speed after a braking request: that ramp integrated in closed form) and
+  :func:`brake_time_to`, which :meth:`BrakeParams.stopping_distance`, the planner's braking
+  kernels (:mod:`swerve.planning.kernels.braking`) and the plants' brake calibration
+  (:mod:`swerve.sim.braking`) all use.
 
 The functions are plain Python that numba compiles as they are: the numba plants inline them
 through :mod:`swerve.vehicle.kernels`, so this module does not import numba.
@@ -97,6 +101,37 @@ def brake_ramp(t_since, delay, jerk, a_max):
     if a > a_max:
         return a_max
     return a
+
+
+def brake_state(t, v, a, d, J):
+    """(distance [m], speed [m/s]) of a car at v, t [s] after a full-braking request: dead time
+    d, then :func:`brake_ramp`'s jerk J up to the deceleration a (the integral in closed form)."""
+    if t <= d:
+        return v * t, v
+    tr = a / J
+    tau = t - d
+    x = v * d
+    if 0.5 * J * tr * tr >= v:  # stops inside the ramp
+        ts = math.sqrt(2.0 * v / J)
+        tau = min(tau, ts)
+        return x + v * tau - J * tau ** 3 / 6.0, max(v - 0.5 * J * tau * tau, 0.0)
+    if tau <= tr:
+        return x + v * tau - J * tau ** 3 / 6.0, v - 0.5 * J * tau * tau
+    x += v * tr - J * tr ** 3 / 6.0
+    v1 = v - 0.5 * J * tr * tr
+    tau2 = min(tau - tr, v1 / a)
+    return x + v1 * tau2 - 0.5 * a * tau2 * tau2, v1 - a * tau2
+
+
+def brake_time_to(v, vt, a, d, J):
+    """Time [s] from a full-braking request until the speed is down from v to vt (>= 0): dead
+    time d, jerk J, then deceleration a (:func:`brake_state`'s model)."""
+    if vt >= v:
+        return 0.0
+    tr = a / J
+    if 0.5 * J * tr * tr >= v - vt:
+        return d + math.sqrt(2.0 * (v - vt) / J)
+    return d + tr + (v - 0.5 * J * tr * tr - vt) / a
 
 
 @dataclass(frozen=True, slots=True)
@@ -225,18 +260,12 @@ class BrakeParams:
         return lo
 
     def stopping_distance(self, v: float, a_max: float) -> float:
-        """Distance [m] to stop from ``v`` with the delay and jerk ramp, then ``a_max``."""
+        """Distance [m] to stop from ``v`` with the delay and jerk ramp, then ``a_max``
+        (:func:`brake_state` at :func:`brake_time_to` standstill)."""
         if v <= 0.0:
             return 0.0
-        t_ramp = a_max / self.jerk_mps3
-        d = v * self.delay_s
-        dv_ramp = 0.5 * self.jerk_mps3 * t_ramp * t_ramp
-        if dv_ramp >= v:  # stops inside the ramp: v = J tau^2 / 2
-            tau = math.sqrt(2.0 * v / self.jerk_mps3)
-            return d + v * tau - self.jerk_mps3 * tau**3 / 6.0
-        d += v * t_ramp - self.jerk_mps3 * t_ramp**3 / 6.0
-        v1 = v - dv_ramp
-        return d + v1 * v1 / (2.0 * a_max)
+        d, J = self.delay_s, self.jerk_mps3
+        return float(brake_state(brake_time_to(v, 0.0, a_max, d, J), v, a_max, d, J)[0])
 
 
 __all__ = [
@@ -245,7 +274,9 @@ __all__ = [
     "BrakeParams",
     "DelayLine",
     "brake_ramp",
+    "brake_state",
     "brake_target",
+    "brake_time_to",
     "clip_command",
     "limit_state",
     "steer_accel",

@@ -26,6 +26,8 @@ clip_command = _inline(_act.clip_command)
 limit_state = _inline(_act.limit_state)
 brake_target = _inline(_act.brake_target)
 brake_ramp = _inline(_act.brake_ramp)
+brake_state = _inline(_act.brake_state)
+brake_time_to = _inline(_act.brake_time_to)
 delay_push = _inline(_delay.delay_push)
 
 
@@ -54,6 +56,8 @@ def steer_knots(act, buf, bi, cmd, n, phi_gam, dmax, rmax, kd, kdd):
 
 __all__ = [
     "brake_ramp",
+    "brake_state",
+    "brake_time_to",
     "brake_target",
     "clip_command",
     "delay_push",

@@ -1,42 +1,15 @@
-"""Braking (BrakeParams model): delay, jerk ramp, then constant deceleration."""
+"""Braking (BrakeParams model): delay, jerk ramp, then constant deceleration.
+
+The model's distance and speed (:func:`brake_state`, :func:`brake_time_to`) are the vehicle's,
+written once in :mod:`swerve.vehicle.actuator` and compiled inline here
+(:mod:`swerve.vehicle.kernels`); this module adds what braking does against an obstacle."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def brake_state(t, v, a, d, J):
-    """(distance, speed) of the ego t after a full-braking request: delay d, jerk J, then a."""
-    if t <= d:
-        return v * t, v
-    tr = a / J
-    tau = t - d
-    x = v * d
-    if 0.5 * J * tr * tr >= v:  # stops inside the ramp
-        ts = math.sqrt(2.0 * v / J)
-        tau = min(tau, ts)
-        return x + v * tau - J * tau ** 3 / 6.0, max(v - 0.5 * J * tau * tau, 0.0)
-    if tau <= tr:
-        return x + v * tau - J * tau ** 3 / 6.0, v - 0.5 * J * tau * tau
-    x += v * tr - J * tr ** 3 / 6.0
-    v1 = v - 0.5 * J * tr * tr
-    tau2 = min(tau - tr, v1 / a)
-    return x + v1 * tau2 - 0.5 * a * tau2 * tau2, v1 - a * tau2
-
-
-@njit(cache=True)
-def brake_time_to(v, vt, a, d, J):
-    """Time from the request until the ego speed is down to vt (>= 0)."""
-    if vt >= v:
-        return 0.0
-    tr = a / J
-    if 0.5 * J * tr * tr >= v - vt:
-        return d + math.sqrt(2.0 * (v - vt) / J)
-    return d + tr + (v - 0.5 * J * tr * tr - vt) / a
+from swerve.vehicle.kernels import brake_state, brake_time_to
 
 
 @njit(cache=True)

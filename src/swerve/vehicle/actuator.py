@@ -143,10 +143,15 @@ class ActuatorParams:
     delay_s: float = 0.06
 
     def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self, err: type[Exception] = ActuatorError) -> ActuatorParams:
+        """Raise ``err`` naming the field for a value out of its range; else ``self``."""
         check_range("actuator.natural_freq_hz", self.natural_freq_hz, 0.0, 100.0, lo_open=True,
-                    unit="Hz", err=ActuatorError)
-        check_range("actuator.damping", self.damping, 0.0, 10.0, lo_open=True, err=ActuatorError)
-        check_range("actuator.delay_s", self.delay_s, 0.0, 1.0, unit="s", err=ActuatorError)
+                    unit="Hz", err=err)
+        check_range("actuator.damping", self.damping, 0.0, 10.0, lo_open=True, err=err)
+        check_range("actuator.delay_s", self.delay_s, 0.0, 1.0, unit="s", err=err)
+        return self
 
     @property
     def omega(self) -> float:

@@ -41,12 +41,8 @@ def as_actuator(actuator) -> ActuatorParams:
         raise DesignError(f"design input: actuator: {exc}") from None
     if not isinstance(actuator, ActuatorParams):
         raise DesignError(f"actuator must be ActuatorParams or a dict, got {actuator!r}")
-    # re-check (a frozen dataclass can still be forced): a negative delay or damping <= 0
-    check_range("actuator.natural_freq_hz", actuator.natural_freq_hz, 0.0, 100.0, lo_open=True,
-                unit="Hz", err=DesignError)
-    check_range("actuator.damping", actuator.damping, 0.0, 10.0, lo_open=True, err=DesignError)
-    check_range("actuator.delay_s", actuator.delay_s, 0.0, 1.0, unit="s", err=DesignError)
-    return actuator
+    # re-checked (a frozen dataclass can still be forced): a negative delay or damping <= 0
+    return actuator.validate(err=DesignError)
 
 
 def check_speed(v: float) -> float:

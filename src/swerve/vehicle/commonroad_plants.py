@@ -43,7 +43,8 @@ control interval, because its right-hand side switches (kinematic below 0.1 m/s,
 clamps); the positions are integrated relative to the interval start so that atol governs
 them. MB does not model wheel lift-off (a tyre load turns negative near 0.9 g for the BMW):
 the plant raises PlantError when it happens (``swerve run``: outcome ``plant_error``). The
-models change their state argument in place, so they only ever see copies. STD is valid while |beta| < 90 deg.
+models change their state argument in place, so they only ever see copies. STD is valid while
+|beta| < 90 deg.
 
 Where it is: the shared wrapper (parameters, steering servo, speed controller, brake, ABS) in
 :mod:`swerve.vehicle.commonroad_base`, the STD plant in :mod:`swerve.vehicle.commonroad_std`,

@@ -73,3 +73,21 @@ def test_a_run_planned_in_c_is_the_run_planned_in_python(cache, tmp_path, scenar
 def test_an_unknown_planner_impl_is_refused():
     res = CliRunner().invoke(app, ["run", "paper-scenario-1", "--planner-impl", "rust"])
     assert res.exit_code == 2 and "--planner-impl" in res.output
+
+
+def test_a_sweep_planned_in_c_is_the_sweep_planned_in_python(cache):
+    """Dask workers each load the cached library (the planner is not sent to them)."""
+    from swerve.experiments.sweep import SweepGrid, sweep
+
+    c_planner.cached_planner()  # built once here; the workers find it in the cache
+    grid = SweepGrid(speeds_kmh=(70.0, 110.0), gaps_m=(30.0, 50.0), mus=(0.9,))
+    py = sweep("paper-scenario-1", grid, workers=1)
+    c = sweep("paper-scenario-1", grid, workers=2, planner_impl="c")
+    assert py["planner_impl"] == "python" and c["planner_impl"] == "c"
+    keep = ("outcome", "verdict", "min_clearance_m", "max_tracking_error_m",
+            "last_point_to_steer_m", "side")
+    rows = sorted(py["rows"], key=lambda r: (r["speed_kmh"], r["gap_m"]))
+    crows = sorted(c["rows"], key=lambda r: (r["speed_kmh"], r["gap_m"]))
+    assert [{k: r.get(k) for k in keep} for r in crows] == [
+        {k: r.get(k) for k in keep} for r in rows]
+    assert {r["outcome"] for r in rows} >= {"avoided"}

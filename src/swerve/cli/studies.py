@@ -84,6 +84,8 @@ def sweep(
     controller: Annotated[str | None, typer.Option(
         help="Tracker of every point: lqr-preview, cpc or cpc-ff (default: the scenario's "
              "[controller] name).")] = None,
+    planner_impl: Annotated[str, typer.Option(help="The planner: python (numba kernels) or c "
+                                              "(the exported C, compiled once).")] = "python",
 ) -> None:
     """Closed-loop runs of one scenario over speeds, obstacle gaps and frictions: where can
     the car swerve, where must it brake? Writes sweep.json, sweep.csv and three maps."""
@@ -99,7 +101,8 @@ def sweep(
 
     try:
         res = run_sweep(scenario, grid, plant=plant, workers=n, progress=progress,
-                        keep_min_period=keep_min_period, controller=controller)
+                        keep_min_period=keep_min_period, controller=controller,
+                        planner_impl=planner_impl)
     except SwerveError as e:
         _fail(e)
     files = write_sweep(res, out if out is not None else Path("out") / f"sweep-{name}")

@@ -212,9 +212,9 @@ def _row(speed_kmh: float, gap_m: float, mu: float, summary: dict | None,
 
 def run_group(source: str, speed_kmh: float, mu: float, gaps_m: Sequence[float],
               plant: str | None = None, keep_min_period: bool = False,
-              controller: str | None = None) -> list[dict]:
+              controller: str | None = None, planner_impl: str = "python") -> list[dict]:
     """Every gap at one speed and friction: one design, one closed-loop run per gap (tracked
-    by ``controller``, None: the scenario's)."""
+    by ``controller``, None: the scenario's; planned by ``planner_impl``, python or c)."""
     from swerve.control.design import design_cpc
     from swerve.experiments.run import run_case
     from swerve.vehicle.actuator import ActuatorParams
@@ -233,7 +233,7 @@ def run_group(source: str, speed_kmh: float, mu: float, gaps_m: Sequence[float],
             act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping,
                                  sc.actuator.delay_s)
             design = design_cpc(sc.vehicle.params(), act, v=case.v0, mu=sc.road.friction)
-        run = run_case(case, plant, oracles=False, design=design)
+        run = run_case(case, plant, oracles=False, design=design, planner_impl=planner_impl)
         rows.append(_row(speed_kmh, gap, mu, run.summary))
     return rows
 
@@ -262,15 +262,23 @@ def _by_speed(rows: list[dict]) -> list[dict]:
 
 def sweep(source: str, grid: SweepGrid, *, plant: str | None = None, workers: int = 1,
           progress: Callable[[int, int], None] | None = None,
-          keep_min_period: bool = False, controller: str | None = None) -> dict:
+          keep_min_period: bool = False, controller: str | None = None,
+          planner_impl: str = "python") -> dict:
     """Run every grid point; the ``sweep.json`` object (rows, counts, per-speed boundaries).
 
     Each point's T_min is its own design's (``T_min_source = "design"``), unless
     ``keep_min_period`` keeps a TOML scenario's ``[planner] min_period_s`` at every point
     (``"scenario"``; points of a scenario without one use their design's). ``controller``:
     the tracker of every point (None: the scenario's ``[controller] name``, or the default).
+    ``planner_impl``: every point planned by swerve's numba kernels (python) or the exported C
+    planner (c; each worker builds or loads it from the user's cache).
     """
+    from swerve.experiments.run import PLANNER_IMPLS
+
     name = check_source(source)
+    if planner_impl not in PLANNER_IMPLS:
+        raise ScenarioError(f"--planner-impl must be one of {', '.join(PLANNER_IMPLS)}, got "
+                            f"{planner_impl!r}")
     if controller is not None:
         from swerve.control.trackers import check_tracker
 
@@ -289,15 +297,16 @@ def sweep(source: str, grid: SweepGrid, *, plant: str | None = None, workers: in
         parts = []
         for v, mu in groups:
             parts.append(run_group(source, v, mu, grid.gaps_m, plant, keep_min_period,
-                                   controller))
+                                   controller, planner_impl))
             tick()
     else:
         parts = _dask_groups(source, groups, grid.gaps_m, plant, workers, tick,
-                             keep_min_period, controller)
+                             keep_min_period, controller, planner_impl)
     rows = [r for part in parts for r in part]
     counts = {k: sum(r["outcome"] == k for r in rows) for k in OUTCOMES}
     return {"scenario": name, "source": str(source), "plant": plant,
-            "controller": controller or _scenario_tracker(source), "points": len(rows),
+            "controller": controller or _scenario_tracker(source), "planner_impl": planner_impl,
+            "points": len(rows),
             "T_min_source": _t_min_source(source, keep_min_period),
             "grid": {"speeds_kmh": list(grid.speeds_kmh), "gaps_m": list(grid.gaps_m),
                      "mus": list(grid.mus)},
@@ -327,8 +336,8 @@ def _scenario_tracker(source: str) -> str:
 
 
 def _dask_groups(source, groups, gaps, plant, workers: int, tick,
-                 keep_min_period: bool = False,
-                 controller: str | None = None) -> list[list[dict]]:
+                 keep_min_period: bool = False, controller: str | None = None,
+                 planner_impl: str = "python") -> list[list[dict]]:
     try:
         import dask
         from dask.callbacks import Callback
@@ -336,7 +345,7 @@ def _dask_groups(source, groups, gaps, plant, workers: int, tick,
         raise ScenarioError(f"--workers {workers} needs Dask (pip install 'swerve[sweep]'), or "
                             f"use --workers 1: {e}") from None
     tasks = [dask.delayed(run_group, pure=False)(source, v, mu, tuple(gaps), plant,
-                                                 keep_min_period, controller)
+                                                 keep_min_period, controller, planner_impl)
              for v, mu in groups]
 
     class _Tick(Callback):

@@ -119,9 +119,15 @@ def _print_design(s: dict) -> None:
                   f"{st['max_steer_rate_radps']:g} rad/s)")
     tr = s.get("tracker")
     if tr:
-        t.add_row(f"tracker {tr['name']} (swerve run's)",
+        allow = ("" if "dead_time_allowance_s" not in tr else
+                 f"; gains designed for {1e3 * tr['designed_for_dead_time_s']:.0f} ms of dead "
+                 f"time (the actuator's + {1e3 * tr['dead_time_allowance_s']:.0f} ms)")
+        from swerve.control.trackers import DEFAULT_TRACKER
+
+        dflt = " (swerve run's default)" if tr["name"] == DEFAULT_TRACKER else ""
+        t.add_row(f"tracker {tr['name']}{dflt}",
                   f"valid bandwidth {tr['valid_bandwidth_hz']:.3f} Hz, T_min {tr['T_min_s']:.3f} "
-                  f"s; rho_rate_max {tr['rho_rate_max_1pms']:.3g} 1/(m s)")
+                  f"s; rho_rate_max {tr['rho_rate_max_1pms']:.3g} 1/(m s){allow}")
     c = s.get("planner_ceiling")
     if c:
         t.add_row("planner ceiling", c["text"])

@@ -5,7 +5,13 @@ Manoeuvres: the wide bend (0.9 g at 90 km/h on mu = 1), the 0.8 g double lane ch
 lane changes (eq. 15), each centred in the free section between two gates, with the period
 Algorithm 1 would pick: as long as the section allows (section length / v) but never shorter
 than the controller's T_min, and rho_max = 0.94 mu g / v^2 (the planner's margin); pass / fail
-by footprint-versus-gate contact. Same plant, actuator and control rate for everyone.
+by footprint-versus-gate contact. ``iso3888-2`` is the ISO 3888-2 obstacle-avoidance course
+(:func:`swerve.road.iso3888_2_course`) on the same kind of path, :func:`iso3888_2_path`. Both
+ISO courses sweep the speed up until a controller touches a cone: its highest passed speed is
+the result (:func:`highest_passed`). Simplified against the standards: the speed is held at the
+entry speed throughout (ISO 3888-2's annex has the driver release the throttle at the entry
+gate; the plants here are driven at constant speed), and the driver is a tracker on a planned
+path. Same plant, actuator and control rate for everyone.
 """
 
 from __future__ import annotations
@@ -18,16 +24,25 @@ import numpy as np
 
 from swerve.control.trackers import DEFAULT_TRACKER
 from swerve.errors import ParameterError
-from swerve.road import ReferencePath, double_lane_change, iso3888_1_course, wide_bend
+from swerve.road import (
+    ReferencePath,
+    double_lane_change,
+    iso3888_1_course,
+    iso3888_2_course,
+    wide_bend,
+)
 from swerve.sim import simulate
 from swerve.units import G, kmh_to_mps, mps_to_kmh
 from swerve.vehicle import ActuatorParams, VehicleParams, make_plant
 
-MANEUVERS = ("wide-bend", "dlc", "iso3888-1")
+MANEUVERS = ("wide-bend", "dlc", "iso3888-1", "iso3888-2")
+COURSES = ("iso3888-1", "iso3888-2")
+"""The cone courses: pass / fail, swept up in speed until a controller fails."""
 DEFAULT_SPEEDS: dict[str, tuple[float, ...]] = {
     "wide-bend": (70.0, 80.0, 85.0, 90.0),
     "dlc": (50.0, 60.0, 70.0, 80.0, 90.0),
     "iso3888-1": tuple(float(v) for v in range(50, 131, 5)),  # until every controller fails
+    "iso3888-2": tuple(float(v) for v in range(30, 101, 5)),  # likewise
 }
 LEAD_IN = 60.0
 """Straight before the ISO 3888-1 course [m], to settle."""
@@ -99,6 +114,107 @@ def iso3888_path(vehicle: VehicleParams, v: float, T_min: float, mu: float = 1.0
     return course, path
 
 
+def _rho_max(v: float, mu: float) -> float:
+    """The planner's curvature bound at v: accel_margin (0.94) mu g / v^2."""
+    from swerve.planning.types import PlannerConfig
+
+    margin = PlannerConfig.__dataclass_fields__["accel_margin"].default
+    return margin * mu * G / (v * v)
+
+
+def _profile(m, v: float, xs: np.ndarray, shifts: np.ndarray):
+    """Lateral offset and heading of manoeuvre m started at each of ``shifts`` [m], on xs."""
+    tt = np.linspace(0.0, m.t_end, 400)
+    yt = np.asarray(m.y(m.t0 + tt), dtype=float)
+    pt = np.asarray(m.psi(m.t0 + tt), dtype=float)
+    xi = xs[None, :] - shifts[:, None]
+    return (np.interp(xi, v * tt, yt, left=0.0, right=yt[-1]),
+            np.interp(xi, v * tt, pt, left=0.0, right=0.0))
+
+
+def _room(ms, v: float, course, vehicle: VehicleParams, d: np.ndarray):
+    """Least room [m] between cones and planned footprint for every pair of start shifts d."""
+    g = course.gates()
+    L, W = vehicle.length, vehicle.width
+    free = ((g[0][1], g[1][0]), (g[1][1], g[2][0]))
+    xs = np.arange(g[0][0] - 0.5 * L, g[-1][1] + 0.5 * L, 0.1)
+    lengths = [v * m.t_end for m in ms]
+    st = [0.5 * (a + b) - 0.5 * ln + d for (a, b), ln in zip(free, lengths, strict=True)]
+    (y1, p1), (y2, p2) = (_profile(m, v, xs, s0) for m, s0 in zip(ms, st, strict=True))
+    y = 0.5 * (g[0][2] + g[0][3]) + y1[:, None, :] + y2[None, :, :]  # (start 1, start 2, x)
+    psi = p1[:, None, :] + p2[None, :, :]
+    half = 0.5 * L * np.abs(np.sin(psi)) + 0.5 * W * np.cos(psi)
+    room = np.full(y.shape[:2], np.inf)
+    for x0, x1, gl, gr in g:
+        sel = (xs >= x0 - 0.5 * L) & (xs <= x1 + 0.5 * L)
+        yy, hh = y[:, :, sel], half[:, :, sel]
+        room = np.minimum(room, np.minimum(gl - yy - hh, yy - hh - gr).min(axis=2))
+    room[st[0][:, None] + lengths[0] > st[1][None, :] + 1e-9] = -np.inf  # they overlap
+    return room, st
+
+
+def iso3888_2_path(vehicle: VehicleParams, v: float, T_min: float, mu: float = 1.0,
+                   step: float = 0.5):
+    """The ISO 3888-2 course and a path through it of two eq. (15) lane changes.
+
+    As for ISO 3888-1 (:func:`iso3888_path`): lane centre to lane centre, |rho| <= 0.94 mu g
+    / v^2, each of period max(T_min, free section / v) or T_min, whichever leaves more room.
+    The 11 m side lane is shorter than such a lane change, so the two are not simply centred
+    on their free sections: their starts are searched on a ``step`` grid (12 m either way of
+    centred, the second never starting before the first ends) for the largest room left
+    between the cones and the planned footprint (the centre line's offset plus the body's half
+    extent at the path heading, 0.5 L |sin psi| + 0.5 W cos psi, wherever the body overlaps a
+    gate). ParameterError when no lane change of the period reaches the offset within rho_max
+    or the two cannot but overlap.
+    """
+    from swerve.planning.maneuver import solve_maneuver
+
+    course = iso3888_2_course(vehicle.width, x_start=LEAD_IN)
+    g = course.gates()
+    yc = [0.5 * (gl + gr) for _, _, gl, gr in g]
+    rho_max = _rho_max(v, mu)
+    free = ((g[0][1], g[1][0]), (g[1][1], g[2][0]))
+    d = np.arange(-12.0, 12.0 + 1e-9, step)
+    best = None
+    periods = [sorted({T_min, max(T_min, (b - a) / v)}) for a, b in free]
+    for T1 in periods[0]:
+        for T2 in periods[1]:
+            ms = [solve_maneuver(v, T, y_b - y_a, rho_max)
+                  for T, y_a, y_b in ((T1, yc[0], yc[1]), (T2, yc[1], yc[2]))]
+            if ms[0] is None or ms[1] is None:
+                continue
+            room, st = _room(ms, v, course, vehicle, d)
+            # the most room (to 1 mm); among equals the pair nearest to both centred
+            score = np.round(room, 3) - 1e-6 * (np.abs(d)[:, None] + np.abs(d)[None, :])
+            i, j = np.unravel_index(int(np.argmax(score)), score.shape)
+            if np.isfinite(room[i, j]) and (best is None or score[i, j] > best[0]):
+                best = (score[i, j], ((ms[0], st[0][i]), (ms[1], st[1][j])))
+    if best is None:
+        raise ParameterError(f"no two non-overlapping eq. (15) lane changes of period >= "
+                             f"{T_min:.2f} s reach the ISO 3888-2 offsets at "
+                             f"{mps_to_kmh(v):.0f} km/h within rho_max")
+    segs = []
+    for m, s0 in best[1]:
+        ts = np.linspace(0.0, m.t_end, 400)
+        segs.append((s0 + v * ts, np.asarray(m.rho(m.t0 + ts))))
+    s_k = np.concatenate([[0.0], segs[0][0], segs[1][0], [g[-1][1] + 100.0]])
+    k_k = np.concatenate([[0.0], segs[0][1], segs[1][1], [0.0]])
+    path = ReferencePath.from_curvature(s_k, k_k, y0=yc[0], ds=0.1)
+    return course, path
+
+
+def highest_passed(rows: Sequence[Row]) -> dict[str, dict[str, float | None]]:
+    """Per cone course and controller: the highest speed passed [km/h] (None: none passed)."""
+    out: dict[str, dict[str, float | None]] = {}
+    for r in rows:
+        if r.maneuver not in COURSES:
+            continue
+        best = out.setdefault(r.maneuver, {}).setdefault(r.controller, None)
+        if r.passed and (best is None or r.speed_kmh > best):
+            out[r.maneuver][r.controller] = r.speed_kmh
+    return out
+
+
 def _maneuver_path(name: str, speed_kmh: float, vehicle, T_min: float, mu: float):
     v = kmh_to_mps(speed_kmh)
     if name == "wide-bend":
@@ -107,6 +223,8 @@ def _maneuver_path(name: str, speed_kmh: float, vehicle, T_min: float, mu: float
         return None, double_lane_change(speed_kmh)
     if name == "iso3888-1":
         return iso3888_path(vehicle, v, T_min, mu)
+    if name == "iso3888-2":
+        return iso3888_2_path(vehicle, v, T_min, mu)
     raise ParameterError(f"maneuver must be one of {', '.join(MANEUVERS)}, got {name!r}")
 
 
@@ -124,7 +242,7 @@ def run_one(controller: str, maneuver: str, speed_kmh: float, vehicle: VehiclePa
     try:
         course, path = _maneuver_path(maneuver, speed_kmh, vehicle, T_min, mu)
     except ParameterError:
-        if maneuver != "iso3888-1":
+        if maneuver not in COURSES:
             raise
         nan = math.nan
         return Row(controller, maneuver, speed_kmh, nan, nan, nan, nan, nan, False, False), None
@@ -168,7 +286,7 @@ def run_validation(controllers: Sequence[str], maneuvers: Sequence[str] = MANEUV
         alive = set(controllers)
         for sp in sp_list:
             for c in controllers:
-                if man == "iso3888-1" and speeds is None and c not in alive:
+                if man in COURSES and speeds is None and c not in alive:
                     continue  # it failed at a lower speed: the sweep stops for it
                 if progress is not None:
                     progress(f"{c} {man} {sp:g} km/h")
@@ -177,8 +295,8 @@ def run_validation(controllers: Sequence[str], maneuvers: Sequence[str] = MANEUV
                 rows.append(row)
                 if res is not None:
                     kept[(c, man, sp)] = res
-                if man == "iso3888-1" and not row.passed:
+                if man in COURSES and not row.passed:
                     alive.discard(c)
-            if man == "iso3888-1" and speeds is None and not alive:
+            if man in COURSES and speeds is None and not alive:
                 break
     return rows, kept

@@ -1,4 +1,4 @@
-"""The ISO 3888-1 double lane-change cone course as gate corridors (pass/fail by footprint).
+"""The ISO 3888-1 and 3888-2 lane-change cone courses as gate corridors (pass/fail by footprint).
 
 Numbers used (ISO 3888-1:2018 "Passenger cars - Test track for a severe lane-change manoeuvre -
 Part 1: Double lane-change", Table 1; W is the vehicle width in m; the standard itself could not
@@ -34,7 +34,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from swerve.errors import check_range
+from swerve.errors import ParameterError, check_range
 
 Gate = tuple[float, float, float, float]  # (x_start, x_end, y_left, y_right) [m]
 
@@ -107,3 +107,41 @@ def iso3888_1_course(vehicle_width: float, x_start: float = 0.0,
         (x0 + 110.0, x0 + 125.0, right + b5, right),
     )
     return ConeCourse("ISO 3888-1", w, gates)
+
+
+ISO3888_2_SECTIONS = (12.0, 13.5, 11.0, 12.5, 12.0)
+"""ISO 3888-2 section lengths in driving order [m]: entry, lane change, side lane, lane change
+back, exit (61 m in all)."""
+
+
+def iso3888_2_course(vehicle_width: float, x_start: float = 0.0, side_gap: float = 1.0,
+                     exit_align: str = "right") -> ConeCourse:
+    """ISO 3888-2 obstacle-avoidance (severe lane change, part 2) gates for a car of width W.
+
+    Source: the public descriptions of ISO 3888-2:2011 gathered in the project's protocol notes
+    (the standard's own text was not consulted). Sections, in driving order: the entry lane,
+    12 m long and 1.1 W + 0.25 m wide, centred on y = 0; a free lane change of 13.5 m; the side
+    lane, 11 m long and W + 1 m wide, to the left, its right limit ``side_gap`` = 1 m left of
+    the entry lane's left limit; a free lane change back of 12.5 m; the exit lane, 12 m long and
+    max(1.3 W + 0.25, 3) m wide, on the entry lane's line: ``exit_align`` "right" (default)
+    puts its right limit on the entry lane's right limit (as the ISO 3888-1 course here does),
+    "centre" centres it on y = 0. The lane limits are the cones' base tangents, so a gate's
+    edges are where the footprint must not cross.
+    """
+    w = check_range("vehicle_width", vehicle_width, 0.0, 3.0, lo_open=True, unit="m")
+    x0 = check_range("x_start", x_start, None, None, unit="m")
+    gap = check_range("side_gap", side_gap, 0.0, 20.0, unit="m")
+    if exit_align not in ("right", "centre"):
+        raise ParameterError(f"exit_align must be 'right' or 'centre', got {exit_align!r}")
+    b1, b3, b5 = 1.1 * w + 0.25, w + 1.0, max(1.3 * w + 0.25, 3.0)
+    l1, l2, l3, l4, l5 = ISO3888_2_SECTIONS
+    s3 = x0 + l1 + l2
+    s5 = s3 + l3 + l4
+    side_right = 0.5 * b1 + gap
+    exit_right = -0.5 * b1 if exit_align == "right" else -0.5 * b5
+    gates = (
+        (x0, x0 + l1, 0.5 * b1, -0.5 * b1),
+        (s3, s3 + l3, side_right + b3, side_right),
+        (s5, s5 + l5, exit_right + b5, exit_right),
+    )
+    return ConeCourse("ISO 3888-2", w, gates)

@@ -19,7 +19,8 @@ def validate(
     plant: Annotated[str, typer.Option(help="Plant model.")] = "single-track",
     speeds: Annotated[str | None, typer.Option(help="Comma-separated speeds [km/h] for every "
                                                     "manoeuvre (default: each its own).")] = None,
-    maneuvers: Annotated[str, typer.Option(help="Comma-separated manoeuvres.")]
+    maneuvers: Annotated[str, typer.Option(help="Comma-separated manoeuvres: wide-bend, dlc, "
+                                                "iso3888-1, iso3888-2.")]
     = "wide-bend,dlc,iso3888-1",
     out: Annotated[Path, typer.Option(help="Output folder.")] = Path("out/validate"),
     json_out: Annotated[bool, typer.Option("--json", help="Print validation.json.")] = False,
@@ -54,6 +55,9 @@ def validate(
     if json_out:
         _print_json(doc)
     else:
+        for man, per in doc["highest_passed_kmh"].items():
+            err.print(f"{man}: highest speed passed " + ", ".join(
+                f"{c} {'none' if v is None else f'{v:g} km/h'}" for c, v in per.items()))
         err.print(f"wrote {out / 'validation.json'}, {out / 'validation.md'} and figures")
 
 
@@ -169,7 +173,8 @@ def _default_workers() -> int:
 @app.command()
 def campaign(
     campaign_file: Annotated[Path, typer.Argument(help="The campaign TOML: [campaign] scenario "
-                                                       "(and plant), [axes].")],
+                                                       "(and plant), [axes]; or a built-in: "
+                                                       "euroncap-aes, euroncap-ccfhol-50|70.")],
     out: Annotated[Path | None, typer.Option(
         help="Output folder (default out/campaign-NAME): rows/ (Parquet), campaign.json, "
              "campaign.html; a re-run resumes it.")] = None,

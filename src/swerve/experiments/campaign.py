@@ -16,7 +16,9 @@ run judged like ``swerve run`` (without the drivability checker unless ``oracles
     gyro_bias_radps = [0.0, 0.01]
     seed = "0:4:1"
 
-The axes (:data:`AXES`): ``speed_kmh``, ``gap_m`` (the first obstacle's), ``mu`` (the road's),
+The axes (:data:`AXES`): ``speed_kmh``, ``gap_m`` (the first obstacle's), ``overlap`` (the
+first obstacle's lateral offset from the ego car's centre line as a fraction of the ego car's
+width, > 0 to the left: Euro NCAP's +-50 % is +-0.5; TOML scenarios), ``mu`` (the road's),
 ``design_mu``, ``obstacle_lateral_speed_mps`` and ``detection_delay_s`` (the first
 obstacle's; TOML scenarios), ``actuator_delay_s``, ``actuator_hz`` and ``stiffness_scale`` (the
 car's against the design's), ``gyro_bias_radps``, ``position_noise_m``, ``track_dropout``,
@@ -31,7 +33,13 @@ default, or an existing cluster (``scheduler`` = ``tcp://HOST:PORT``). Points ru
 an interrupted campaign skips the points already there (by ``point_key``), and memory holds a
 chunk, not the grid. ``campaign.json`` (points, done, counts, wall time, the file, the swerve
 version) and ``campaign.html`` (counts, an outcome map over the first two varied axes) are
-written at the end. The rows carry the axes' values and ``swerve sweep``'s row columns.
+written at the end. The rows carry the axes' values, ``swerve sweep``'s row columns (its
+``impact_speed_mps`` is a Brake verdict's *predicted* impact speed) and ``contact_speed_mps``,
+the executed impact: the largest relative speed at a first contact, None without one.
+
+Built-in campaigns (:data:`BUILTIN_CAMPAIGNS`, the test protocols, each file documenting its
+source and what it simplifies) are files in ``swerve/experiments/protocols/``:
+``load_campaign("euroncap-aes")`` (and ``swerve campaign euroncap-aes``) loads one by name.
 """
 
 from __future__ import annotations
@@ -54,12 +62,12 @@ from swerve.errors import ScenarioError, SwerveError
 from swerve.experiments.sweep import OUTCOMES, ROW_KEYS, check_source, parse_values
 from swerve.units import kmh_to_mps, mps_to_kmh
 
-AXES = ("speed_kmh", "gap_m", "mu", "design_mu", "obstacle_lateral_speed_mps",
+AXES = ("speed_kmh", "gap_m", "overlap", "mu", "design_mu", "obstacle_lateral_speed_mps",
         "detection_delay_s", "actuator_delay_s", "actuator_hz", "stiffness_scale",
         "gyro_bias_radps", "position_noise_m", "track_dropout", "track_jitter_m", "seed",
         "plant")
 """Campaign axes, in the order points are enumerated."""
-TOML_ONLY = ("obstacle_lateral_speed_mps", "detection_delay_s")
+TOML_ONLY = ("overlap", "obstacle_lateral_speed_mps", "detection_delay_s")
 """Axes that change a TOML scenario's first obstacle (a CommonRoad point injects its own)."""
 CAMPAIGN_KEYS = ("scenario", "plant", "name", "chunk_size")
 DEFAULT_CHUNK = 8
@@ -88,19 +96,35 @@ class Campaign:
         return math.prod(len(v) for v in self.axes.values()) if self.axes else 1
 
 
+PROTOCOLS = Path(__file__).with_name("protocols")
+"""Where the built-in campaigns (and their base scenarios) live."""
+BUILTIN_CAMPAIGNS = ("euroncap-aes", "euroncap-ccfhol-50", "euroncap-ccfhol-70")
+"""Built-in campaign names: ``protocols/NAME.toml``."""
+
+
+def campaign_file(name_or_path: str | os.PathLike) -> Path:
+    """The file of a campaign: a path as given, else a built-in campaign's by name."""
+    p = Path(name_or_path)
+    if not p.exists() and str(name_or_path) in BUILTIN_CAMPAIGNS:
+        return PROTOCOLS / f"{name_or_path}.toml"
+    return p
+
+
 def point_key(point: dict) -> str:
     """A stable id of a point (its axes' values): what a resumed campaign skips by."""
     return hashlib.sha1(json.dumps(point, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def load_campaign(path: str | os.PathLike) -> Campaign:
-    """Parse and check a campaign file; ScenarioError naming the key on bad input."""
-    p = Path(path)
+    """Parse and check a campaign file (or a built-in campaign by name, :data:`BUILTIN_CAMPAIGNS`);
+    ScenarioError naming the key on bad input."""
+    p = campaign_file(path)
     try:
         text = p.read_text(encoding="utf-8")
         d = tomllib.loads(text)
     except FileNotFoundError:
-        raise ScenarioError(f"{p}: no such campaign file") from None
+        raise ScenarioError(f"{p}: no such campaign file (built-in campaigns: "
+                            f"{', '.join(BUILTIN_CAMPAIGNS)})") from None
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
         raise ScenarioError(f"{p}: not a TOML campaign file: {e}") from None
     unknown = set(d) - {"campaign", "axes"}
@@ -150,7 +174,8 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
     return camp
 
 
-_RANGES = {"speed_kmh": (5.0, 250.0), "gap_m": (0.0, 1000.0), "mu": (0.05, 1.5),
+_RANGES = {"speed_kmh": (5.0, 250.0), "gap_m": (0.0, 1000.0), "overlap": (-1.0, 1.0),
+           "mu": (0.05, 1.5),
            "design_mu": (0.05, 1.5), "obstacle_lateral_speed_mps": (-20.0, 20.0),
            "detection_delay_s": (0.0, 60.0), "actuator_delay_s": (0.0, 1.0),
            "actuator_hz": (0.1, 100.0), "stiffness_scale": (0.2, 5.0),
@@ -246,7 +271,8 @@ def _case(source: str, point: dict):
     case = point_case(source, v, gap, mu)
     lat = point.get("obstacle_lateral_speed_mps")
     delay = point.get("detection_delay_s")
-    if lat is None and delay is None:
+    overlap = point.get("overlap")
+    if lat is None and delay is None and overlap is None:
         return case
     import dataclasses
 
@@ -257,6 +283,9 @@ def _case(source: str, point: dict):
     first = d["obstacle"][0]
     if lat is not None:
         first["lateral_speed_mps"] = float(lat)
+    if overlap is not None:  # offset from the ego centre line, a fraction of the ego's width
+        width = case.scenario.vehicle.params().width
+        first["y_m"] = d["ego"]["lateral_offset_m"] + float(overlap) * width
     if delay is not None:
         first["detected_at_s"] = first["detected_at_s"] + float(delay)
         d["scenario"]["duration_s"] = min(d["scenario"]["duration_s"] + float(delay), 600.0)
@@ -295,9 +324,12 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
         row = _row(v, gap, mu, run.summary)
         o = run.summary.get("oracles") or {}
         row["oracles_agree"] = o.get("agree") if oracles else None
+        # the executed impact: the largest |v_obstacle - v_ego| at a first contact
+        hits = [c["relative_speed_mps"] for c in run.summary.get("collisions") or ()]
+        row["contact_speed_mps"] = max(hits) if hits else None
     except SwerveError as e:  # a point that cannot be represented: a refusal is a result
         row = _row(v, gap, mu, None, str(e))
-        row["oracles_agree"] = None
+        row["oracles_agree"] = row["contact_speed_mps"] = None
     for k, x in point.items():
         row[k] = x
     row["point_key"] = point_key(point)
@@ -325,7 +357,7 @@ def done_keys(out: Path) -> set[str]:
 
 def _columns(camp: Campaign) -> list[str]:
     return [*camp.axes, *(k for k in ROW_KEYS if k not in camp.axes), "oracles_agree",
-            "point_key"]
+            "contact_speed_mps", "point_key"]
 
 
 def append_rows(out: Path, rows: list[dict], columns: list[str]) -> Path:

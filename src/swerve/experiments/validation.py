@@ -133,39 +133,50 @@ def _profile(m, v: float, xs: np.ndarray, shifts: np.ndarray):
 
 
 def _room(ms, v: float, course, vehicle: VehicleParams, d: np.ndarray):
-    """Least room [m] between cones and planned footprint for every pair of start shifts d."""
+    """Least room [m] between the cones and the planned footprint, per pair of start shifts d.
+
+    The footprint (L x W, centred on the path, along its heading) is sampled at its corners and
+    every L / 8 along both long sides; a sample inside a gate's x range must lie between the
+    gate's edges. Returns (room, the two manoeuvres' start stations per shift).
+    """
     g = course.gates()
     L, W = vehicle.length, vehicle.width
     free = ((g[0][1], g[1][0]), (g[1][1], g[2][0]))
-    xs = np.arange(g[0][0] - 0.5 * L, g[-1][1] + 0.5 * L, 0.1)
+    xs = np.arange(g[0][0] - L, g[-1][1] + L, 0.2)
     lengths = [v * m.t_end for m in ms]
     st = [0.5 * (a + b) - 0.5 * ln + d for (a, b), ln in zip(free, lengths, strict=True)]
     (y1, p1), (y2, p2) = (_profile(m, v, xs, s0) for m, s0 in zip(ms, st, strict=True))
-    y = 0.5 * (g[0][2] + g[0][3]) + y1[:, None, :] + y2[None, :, :]  # (start 1, start 2, x)
-    psi = p1[:, None, :] + p2[None, :, :]
-    half = 0.5 * L * np.abs(np.sin(psi)) + 0.5 * W * np.cos(psi)
-    room = np.full(y.shape[:2], np.inf)
-    for x0, x1, gl, gr in g:
-        sel = (xs >= x0 - 0.5 * L) & (xs <= x1 + 0.5 * L)
-        yy, hh = y[:, :, sel], half[:, :, sel]
-        room = np.minimum(room, np.minimum(gl - yy - hh, yy - hh - gr).min(axis=2))
+    u = np.tile(np.linspace(-0.5 * L, 0.5 * L, 9), 2)
+    w = np.repeat([0.5 * W, -0.5 * W], 9)
+    y0 = 0.5 * (g[0][2] + g[0][3])
+    room = np.full((d.size, d.size), np.inf)
+    for i in range(d.size):
+        y = (y0 + y1[i][None, :] + y2)[:, :, None]  # (start 2, x, sample)
+        psi = (p1[i][None, :] + p2)[:, :, None]
+        c, sn = np.cos(psi), np.sin(psi)
+        px = xs[None, :, None] + u * c - w * sn
+        py = y + u * sn + w * c
+        for x0, x1, gl, gr in g:
+            inside = (px >= x0) & (px <= x1)
+            gap = np.where(inside, np.minimum(gl - py, py - gr), np.inf)
+            room[i] = np.minimum(room[i], gap.min(axis=(1, 2)))
     room[st[0][:, None] + lengths[0] > st[1][None, :] + 1e-9] = -np.inf  # they overlap
     return room, st
 
 
 def iso3888_2_path(vehicle: VehicleParams, v: float, T_min: float, mu: float = 1.0,
-                   step: float = 0.5):
+                   step: float = 0.5, min_room: float = 0.1):
     """The ISO 3888-2 course and a path through it of two eq. (15) lane changes.
 
-    As for ISO 3888-1 (:func:`iso3888_path`): lane centre to lane centre, |rho| <= 0.94 mu g
-    / v^2, each of period max(T_min, free section / v) or T_min, whichever leaves more room.
-    The 11 m side lane is shorter than such a lane change, so the two are not simply centred
-    on their free sections: their starts are searched on a ``step`` grid (12 m either way of
-    centred, the second never starting before the first ends) for the largest room left
-    between the cones and the planned footprint (the centre line's offset plus the body's half
-    extent at the path heading, 0.5 L |sin psi| + 0.5 W cos psi, wherever the body overlaps a
-    gate). ParameterError when no lane change of the period reaches the offset within rho_max
-    or the two cannot but overlap.
+    As for ISO 3888-1 (:func:`iso3888_path`): lane centre to lane centre, both of one period
+    T >= T_min, |rho| <= 0.94 mu g / v^2. The course is too short to centre two such lane
+    changes on its free sections (the 11 m side lane is shorter than either), so their starts
+    are searched on a ``step`` grid (10 m either way of centred, the second never starting
+    before the first ends) for the most room between the cones and the planned footprint
+    (:func:`_room`). T is the longest of T_min x (2, 1.75, 1.5, 1.25, 1) whose path keeps
+    ``min_room`` (0.1 m, for the tracking error) from every cone, else the one with the most
+    room (Algorithm 1's rule: as slow as the space allows, never faster than T_min).
+    ParameterError when no such pair of lane changes exists at v.
     """
     from swerve.planning.maneuver import solve_maneuver
 
@@ -173,22 +184,21 @@ def iso3888_2_path(vehicle: VehicleParams, v: float, T_min: float, mu: float = 1
     g = course.gates()
     yc = [0.5 * (gl + gr) for _, _, gl, gr in g]
     rho_max = _rho_max(v, mu)
-    free = ((g[0][1], g[1][0]), (g[1][1], g[2][0]))
-    d = np.arange(-12.0, 12.0 + 1e-9, step)
+    d = np.arange(-10.0, 10.0 + 1e-9, step)
     best = None
-    periods = [sorted({T_min, max(T_min, (b - a) / v)}) for a, b in free]
-    for T1 in periods[0]:
-        for T2 in periods[1]:
-            ms = [solve_maneuver(v, T, y_b - y_a, rho_max)
-                  for T, y_a, y_b in ((T1, yc[0], yc[1]), (T2, yc[1], yc[2]))]
-            if ms[0] is None or ms[1] is None:
-                continue
-            room, st = _room(ms, v, course, vehicle, d)
-            # the most room (to 1 mm); among equals the pair nearest to both centred
-            score = np.round(room, 3) - 1e-6 * (np.abs(d)[:, None] + np.abs(d)[None, :])
-            i, j = np.unravel_index(int(np.argmax(score)), score.shape)
-            if np.isfinite(room[i, j]) and (best is None or score[i, j] > best[0]):
-                best = (score[i, j], ((ms[0], st[0][i]), (ms[1], st[1][j])))
+    for f in (2.0, 1.75, 1.5, 1.25, 1.0):
+        ms = [solve_maneuver(v, f * T_min, y_b - y_a, rho_max)
+              for y_a, y_b in ((yc[0], yc[1]), (yc[1], yc[2]))]
+        if ms[0] is None or ms[1] is None:
+            continue
+        room, st = _room(ms, v, course, vehicle, d)
+        # the most room (to 1 mm); among equals the pair nearest to both centred
+        score = np.round(room, 3) - 1e-6 * (np.abs(d)[:, None] + np.abs(d)[None, :])
+        i, j = np.unravel_index(int(np.argmax(score)), score.shape)
+        if np.isfinite(room[i, j]) and (best is None or score[i, j] > best[0]):
+            best = (score[i, j], ((ms[0], st[0][i]), (ms[1], st[1][j])))
+        if best is not None and best[0] >= min_room:
+            break
     if best is None:
         raise ParameterError(f"no two non-overlapping eq. (15) lane changes of period >= "
                              f"{T_min:.2f} s reach the ISO 3888-2 offsets at "

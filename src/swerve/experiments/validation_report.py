@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from swerve.experiments.validation import run_validation
+from swerve.experiments.validation import highest_passed, run_validation
 
 
 def write_validation(controllers, maneuvers, speeds, plant: str, out: str | Path,
@@ -28,9 +28,15 @@ def write_validation(controllers, maneuvers, speeds, plant: str, out: str | Path
     rows, kept = run_validation(controllers, maneuvers, speeds, plant=plant, progress=progress,
                                 keep=keep)
     dicts = [r.to_dict() for r in rows]
-    doc = {"plant": plant, "results": dicts}
+    best = {m: {c: (int(v) if v is not None and float(v).is_integer() else v)
+                for c, v in per.items()} for m, per in highest_passed(rows).items()}
+    doc = {"plant": plant, "results": dicts, "highest_passed_kmh": best}
     (out / "validation.json").write_text(json.dumps(doc, indent=1, allow_nan=False))
     md = f"# swerve validate ({plant} plant)\n" + markdown_table(dicts)
+    if "iso3888-2" in best:
+        md += ("\n### iso3888-2: highest speed passed [km/h]\n\n| controller | highest pass |\n"
+               "|---|---|\n" + "".join(f"| {c} | {'none' if v is None else v} |\n"
+                                       for c, v in best["iso3888-2"].items()))
     (out / "validation.md").write_text(md)
     figs = []
     if any(d["maneuver"] == "wide-bend" for d in dicts):

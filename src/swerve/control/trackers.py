@@ -14,13 +14,13 @@ paper's 0.06 s actuator; the car differs), the largest tracking error [m]:
 =====================  =====  ===========  ===================================
 car                    cpc    lqr-preview  the LQ law without the allowance
 =====================  =====  ===========  ===================================
-as designed            0.175  0.104        0.202
-no dead time           0.224  0.154        0.128
-dead time 0.09 s       0.187  0.160        5.9 (spins)
-dead time 0.11 s       0.243  0.427        3.1 (spins)
-dead time 0.12 s       0.318  4.8 (spins)  4.9 (spins)
-road mu 0.8            0.289  0.263        3.4 (spins)
-tyre stiffness x 0.7   0.448  0.366        0.832
+as designed            0.175  0.104        0.196
+no dead time           0.224  0.154        0.126
+dead time 0.09 s       0.187  0.160        6.1 (spins)
+dead time 0.11 s       0.243  0.427        3.0 (spins)
+dead time 0.12 s       0.318  4.8 (spins)  4.8 (spins)
+road mu 0.8            0.289  0.263        3.2 (spins)
+tyre stiffness x 0.7   0.448  0.366        0.631
 =====================  =====  ===========  ===================================
 
 So the default is tighter than the CPC on the design's car, on a slipperier road, on softer

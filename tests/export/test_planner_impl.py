@@ -89,3 +89,33 @@ def test_a_sweep_planned_in_c_is_the_sweep_planned_in_python(cache):
     assert [{k: r.get(k) for k in keep} for r in crows] == [
         {k: r.get(k) for k in keep} for r in rows]
     assert {r["outcome"] for r in rows} >= {"avoided"}
+
+
+def test_a_campaign_planned_in_c_is_the_campaign_planned_in_python(cache, tmp_path):
+    """``[campaign] planner_impl = "c"``: every point planned by the compiled planner (the
+    workers load it from the cache), the same rows; campaign.json says which."""
+    from swerve.experiments.campaign import load_campaign, read_rows, run_campaign
+
+    rows = {}
+    for impl in ("python", "c"):
+        f = tmp_path / f"{impl}.toml"
+        f.write_text(f'[campaign]\nscenario = "paper-scenario-1"\nplanner_impl = "{impl}"\n'
+                     f'[axes]\ngap_m = [25, 40]\n')
+        out = tmp_path / impl
+        run_campaign(load_campaign(f), out, workers=1)
+        assert json.loads((out / "campaign.json").read_text())["planner_impl"] == impl
+        keep = ("gap_m", "outcome", "verdict", "min_clearance_m", "max_tracking_error_m",
+                "last_point_to_steer_m")
+        rows[impl] = sorted(({k: r[k] for k in keep} for r in read_rows(out)),
+                            key=lambda r: r["gap_m"])
+    assert rows["c"] == rows["python"] and len(rows["c"]) == 2
+
+
+def test_a_bad_campaign_planner_impl_names_the_key(tmp_path):
+    from swerve.errors import ScenarioError
+    from swerve.experiments.campaign import load_campaign
+
+    f = tmp_path / "bad.toml"
+    f.write_text('[campaign]\nscenario = "paper-scenario-1"\nplanner_impl = "rust"\n')
+    with pytest.raises(ScenarioError, match="campaign.planner_impl"):
+        load_campaign(f)

@@ -69,7 +69,7 @@ AXES = ("speed_kmh", "gap_m", "overlap", "mu", "design_mu", "obstacle_lateral_sp
 """Campaign axes, in the order points are enumerated."""
 TOML_ONLY = ("overlap", "obstacle_lateral_speed_mps", "detection_delay_s")
 """Axes that change a TOML scenario's first obstacle (a CommonRoad point injects its own)."""
-CAMPAIGN_KEYS = ("scenario", "plant", "name", "chunk_size")
+CAMPAIGN_KEYS = ("scenario", "plant", "name", "chunk_size", "planner_impl")
 DEFAULT_CHUNK = 8
 MAX_POINTS = 10_000_000
 
@@ -84,6 +84,7 @@ class Campaign:
     chunk_size: int = DEFAULT_CHUNK
     name: str = ""
     text: str = ""
+    planner_impl: str = "python"  # every point planned by the numba kernels, or "c"
 
     def points(self):
         """Every point (an axis -> value dict), in a fixed order."""
@@ -152,6 +153,12 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
     if isinstance(chunk, bool) or not isinstance(chunk, int) or not 1 <= chunk <= 10_000:
         raise ScenarioError(f"{p}: campaign.chunk_size must be an int in [1, 10000], got "
                             f"{chunk!r}")
+    from swerve.experiments.run import PLANNER_IMPLS
+
+    impl = c.get("planner_impl", "python")
+    if impl not in PLANNER_IMPLS:
+        raise ScenarioError(f"{p}: campaign.planner_impl must be one of "
+                            f"{', '.join(PLANNER_IMPLS)}, got {impl!r}")
     axes_in = d.get("axes", {})
     if not isinstance(axes_in, dict):
         raise ScenarioError(f"{p}: [axes] must be a table")
@@ -168,7 +175,7 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
             raise ScenarioError(f"{p}: axes.{k} changes a TOML scenario's first obstacle; a "
                                 f"CommonRoad point injects a static one")
     camp = Campaign(scenario=source, plant=plant, axes=axes, chunk_size=chunk,
-                    name=str(c.get("name") or p.stem), text=text)
+                    name=str(c.get("name") or p.stem), text=text, planner_impl=impl)
     if camp.n_points > MAX_POINTS:
         raise ScenarioError(f"{p}: {camp.n_points} points, more than {MAX_POINTS}")
     return camp
@@ -293,7 +300,8 @@ def _case(source: str, point: dict):
     return dataclasses.replace(new, stop_when_passed=new.tracks[0].id)
 
 
-def run_point(source: str, point: dict, design, plant: str | None, oracles: bool) -> dict:
+def run_point(source: str, point: dict, design, plant: str | None, oracles: bool,
+              planner_impl: str = "python") -> dict:
     """One closed-loop point, judged like ``swerve run``: its row (the axes' values, the
     ``swerve sweep`` row columns, ``point_key``)."""
     from swerve.experiments.run import run_case
@@ -320,6 +328,7 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
                             track_jitter=point.get("track_jitter_m", 0.0),
                             seed=int(point.get("seed", 0)))
         run = run_case(case, point.get("plant", plant), oracles=oracles, design=design,
+                       planner_impl=planner_impl,
                        perturb=pert)
         row = _row(v, gap, mu, run.summary)
         o = run.summary.get("oracles") or {}
@@ -336,9 +345,10 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
     return row
 
 
-def run_chunk(source: str, points: list[dict], design, plant, oracles: bool) -> list[dict]:
+def run_chunk(source: str, points: list[dict], design, plant, oracles: bool,
+              planner_impl: str = "python") -> list[dict]:
     """A chunk of points sharing one design."""
-    return [run_point(source, p, design, plant, oracles) for p in points]
+    return [run_point(source, p, design, plant, oracles, planner_impl) for p in points]
 
 
 # ---------------------------------------------------------------------------------- storage
@@ -474,7 +484,8 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
                 for i in range(0, len(pts), camp.chunk_size):
                     futures.append(client.submit(run_chunk, camp.scenario,
                                                  pts[i:i + camp.chunk_size], design,
-                                                 camp.plant, oracles, pure=False))
+                                                 camp.plant, oracles, camp.planner_impl,
+                                                 pure=False))
             for fut in as_completed(futures):
                 rows = fut.result()
                 append_rows(out, rows, columns)
@@ -530,6 +541,7 @@ def _write_summary(camp: Campaign, out: Path, res: dict, stats, workers, schedul
     )
 
     info = {**res, "scenario": camp.scenario, "plant": camp.plant, "name": camp.name,
+            "planner_impl": camp.planner_impl,
             "guarantees": stats.guarantees(),
             "axes": {k: list(v) for k, v in camp.axes.items()}, "chunk_size": camp.chunk_size,
             "workers": workers, "scheduler": scheduler, "swerve_version": __version__,

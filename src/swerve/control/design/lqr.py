@@ -230,7 +230,7 @@ class LQRDesign:
 
 class CarLoop:
     """The law (gains on ``ctrl``'s state, with its dead-time allowance; its steering-rate
-    estimate from ``est``'s actuator, None: ``ctrl``'s) flying another car (``car``): a
+    estimate from ``ctrl``'s actuator) flying another car (``car``): a
     :class:`DelayedModel`-like x+ = Phi x + Gam u + Ew rho on the state z = (the car's six
     states, the last L commands, the law's estimate of delta_w'), with :meth:`feedback` turning
     the law's gains on its model's state into gains on z."""
@@ -241,8 +241,7 @@ class CarLoop:
     I_E, I_DPSI, I_DELTA, I_DDELTA = 3, 2, 4, 5
     N_PLANT = DelayedModel.N_PLANT
 
-    def __init__(self, ctrl: DelayedModel, car: DelayedModel,
-                 est: DelayedModel | None = None) -> None:
+    def __init__(self, ctrl: DelayedModel, car: DelayedModel) -> None:
         nx = self.N_PLANT
         mc, mp = ctrl.n_delay, car.n_delay
         L = max(mc, mp)
@@ -259,9 +258,8 @@ class CarLoop:
         for i in range(1, L):
             Phi[nx + i, nx + i - 1] = 1.0
         S = self._selector(mc, L)
-        est = ctrl if est is None else est
-        Phi[i_dh] = estimator_row(est, ctrl.n) @ S
-        Gam[i_dh] = est.Gam[est.I_DDELTA]
+        Phi[i_dh] = estimator_row(ctrl, ctrl.n) @ S
+        Gam[i_dh] = ctrl.Gam[ctrl.I_DDELTA]
         self.Phi, self.Gam, self.Ew, self.S = Phi, Gam, Ew, S
         self.n, self.dt, self.v = n, car.dt, car.v
         self.n_delay = L

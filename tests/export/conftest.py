@@ -74,3 +74,45 @@ def built(c_dir):
 def ccpc(built, c_dir):
     """The compiled controller through ctypes."""
     return CCPC(built[0], c_dir)
+
+
+def _undefined_symbols(obj, lib) -> tuple[set[str], set[str]]:
+    """(symbols the object file ``obj`` leaves undefined, the shared library ``lib``'s strong
+    undefined dynamic symbols, version suffixes dropped), read with ``nm``."""
+    import subprocess
+
+    undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True,
+                               check=True).stdout.split()
+    names = {u for u in undefined if u not in ("U", "w", "v")}
+    res = subprocess.run(["nm", "-D", "--undefined-only", str(lib)], capture_output=True,
+                         text=True, check=True).stdout
+    strong = {ln.split()[-1].split("@")[0] for ln in res.splitlines() if ln.split()[0] == "U"}
+    return names, strong
+
+
+def _compile_header_use(cc: str, include_dir, tu) -> list[tuple[str, object]]:
+    """Syntax-check the translation unit ``tu`` (which includes a generated header) as C99
+    (-pedantic) and as C++ with every warning an error: [(language, CompletedProcess)], C++
+    left out where no C++ front end is installed."""
+    import subprocess
+
+    out = []
+    for lang in (["-x", "c", "-std=c99", "-pedantic"], ["-x", "c++"]):
+        res = subprocess.run([cc, *lang, "-Wall", "-Wextra", "-Werror", "-fsyntax-only", "-I",
+                              str(include_dir), str(tu)], capture_output=True, text=True)
+        if lang[1] == "c++" and "error trying to exec" in res.stderr:
+            continue  # no C++ front end installed
+        out.append((lang[1], res))
+    return out
+
+
+@pytest.fixture(scope="session")
+def undefined_symbols():
+    """:func:`_undefined_symbols`: what an object file and a shared library need from outside."""
+    return _undefined_symbols
+
+
+@pytest.fixture(scope="session")
+def compile_header_use():
+    """:func:`_compile_header_use`: a generated header included from C99 and from C++."""
+    return _compile_header_use

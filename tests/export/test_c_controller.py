@@ -19,7 +19,6 @@ import ctypes
 import math
 import re
 import shutil
-import subprocess
 
 import numpy as np
 import pytest
@@ -67,7 +66,7 @@ def test_compiles_with_the_contract_flags_and_no_message(built):
     assert messages == "", f"the compiler said something:\n{messages}"
 
 
-def test_compiles_clean_under_stricter_warnings_and_as_cpp(c_dir, tmp_path):
+def test_compiles_clean_under_stricter_warnings_and_as_cpp(c_dir, tmp_path, compile_header_use):
     _, messages = compile_c(c_dir, tmp_path / "strict.o", cc=CC, extra=STRICT, shared=False)
     assert messages == ""
     # the header alone, included by a C++ translation unit as well as by C
@@ -75,24 +74,15 @@ def test_compiles_clean_under_stricter_warnings_and_as_cpp(c_dir, tmp_path):
     tu.write_text(f'#include "{HEADER}"\nint main(void)\n{{\n    swerve_cpc_state st;\n'
                   f"    swerve_cpc_config cfg;\n    swerve_cpc_init(&st, &cfg);\n"
                   f"    return st.fault ? 1 : 0;\n}}\n")
-    for lang in (["-x", "c", "-std=c99", "-pedantic"], ["-x", "c++"]):
-        res = subprocess.run([CC, *lang, "-Wall", "-Wextra", "-Werror", "-fsyntax-only", "-I",
-                              str(c_dir), str(tu)], capture_output=True, text=True)
-        if lang[1] == "c++" and "error trying to exec" in res.stderr:
-            continue  # no C++ front end installed
+    for _, res in compile_header_use(CC, c_dir, tu):
         assert res.returncode == 0 and not res.stderr, res.stderr
 
 
 @pytest.mark.skipif(shutil.which("nm") is None, reason="no nm to list the object's symbols")
-def test_references_no_symbol_beyond_libm(c_dir, built, tmp_path):
+def test_references_no_symbol_beyond_libm(c_dir, built, tmp_path, undefined_symbols):
     obj, _ = compile_c(c_dir, tmp_path / "swerve_cpc.o", cc=CC, shared=False)
-    undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True,
-                               check=True).stdout.split()
-    names = {u for u in undefined if u not in ("U", "w", "v")}
+    names, strong = undefined_symbols(obj, built[0])
     assert names <= LIBM | MEM, f"undefined beyond libm: {sorted(names - LIBM - MEM)}"
-    res = subprocess.run(["nm", "-D", "--undefined-only", str(built[0])], capture_output=True,
-                         text=True, check=True).stdout
-    strong = {ln.split()[-1].split("@")[0] for ln in res.splitlines() if ln.split()[0] == "U"}
     assert strong <= LIBM | MEM, f"the library needs {sorted(strong - LIBM - MEM)}"
 
 

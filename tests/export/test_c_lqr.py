@@ -22,7 +22,6 @@ import ctypes
 import math
 import re
 import shutil
-import subprocess
 
 import numpy as np
 import pytest
@@ -114,7 +113,7 @@ def test_compiles_with_the_contract_flags_and_no_message(built):
     assert sorted(p.name for p in d.iterdir() if p.suffix in (".c", ".h")) == sorted(LQR_FILES)
 
 
-def test_compiles_clean_under_stricter_warnings_and_as_cpp(built, tmp_path):
+def test_compiles_clean_under_stricter_warnings_and_as_cpp(built, tmp_path, compile_header_use):
     d = built[0]
     _, messages = compile_lqr(d, tmp_path / "strict.o", cc=CC, extra=STRICT, shared=False)
     assert messages == ""
@@ -122,11 +121,7 @@ def test_compiles_clean_under_stricter_warnings_and_as_cpp(built, tmp_path):
     tu.write_text(f'#include "{LQR_HEADER}"\nint main(void)\n{{\n    swerve_lqr_state st;\n'
                   f"    swerve_lqr_config cfg;\n    swerve_lqr_init(&st, &cfg, 25.0, 0.9);\n"
                   f"    return st.fault ? 1 : 0;\n}}\n")
-    for lang in (["-x", "c", "-std=c99", "-pedantic"], ["-x", "c++"]):
-        res = subprocess.run([CC, *lang, "-Wall", "-Wextra", "-Werror", "-fsyntax-only", "-I",
-                              str(d), str(tu)], capture_output=True, text=True)
-        if lang[1] == "c++" and "error trying to exec" in res.stderr:
-            continue  # no C++ front end installed
+    for _, res in compile_header_use(CC, d, tu):
         assert res.returncode == 0 and not res.stderr, res.stderr
 
 
@@ -143,16 +138,11 @@ def test_a_one_friction_table_compiles_clean_and_is_the_design(lqr_table, tmp_pa
 
 
 @pytest.mark.skipif(shutil.which("nm") is None, reason="no nm to list the object's symbols")
-def test_references_no_symbol_beyond_libm(built, tmp_path):
+def test_references_no_symbol_beyond_libm(built, tmp_path, undefined_symbols):
     d = built[0]
     obj, _ = compile_lqr(d, tmp_path / "swerve_lqr.o", cc=CC, shared=False)
-    undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True,
-                               check=True).stdout.split()
-    names = {u for u in undefined if u not in ("U", "w", "v")}
+    names, strong = undefined_symbols(obj, d / "libswerve_lqr.so")
     assert names <= LIBM | MEM, f"undefined beyond libm: {sorted(names - LIBM - MEM)}"
-    res = subprocess.run(["nm", "-D", "--undefined-only", str(d / "libswerve_lqr.so")],
-                         capture_output=True, text=True, check=True).stdout
-    strong = {ln.split()[-1].split("@")[0] for ln in res.splitlines() if ln.split()[0] == "U"}
     assert strong <= LIBM | MEM, f"the library needs {sorted(strong - LIBM - MEM)}"
 
 

@@ -104,31 +104,22 @@ def test_the_sizes_are_compile_time_and_bounded(cdir, tmp_path):
                        extra=("-DSWERVE_MAX_PREFIX=58",), shared=False)
 
 
-def test_the_header_serves_c_and_cpp(cdir, tmp_path):
+def test_the_header_serves_c_and_cpp(cdir, tmp_path, compile_header_use):
     tu = tmp_path / "use.c"
     tu.write_text(f'#include "{PLANNER_HEADER}"\nstatic swerve_planner_work wk;\n'
                   "int main(void)\n{\n    double out[SWERVE_OUT_SIZE(1)];\n"
                   "    out[SWERVE_H_CODE] = 0.0;\n"
                   "    return (int)(swerve_planner_work_size() + sizeof wk.P) + (int)out[0];\n"
                   "}\n")
-    for lang in (["-x", "c", "-std=c99", "-pedantic"], ["-x", "c++"]):
-        res = subprocess.run([CC, *lang, "-Wall", "-Wextra", "-Werror", "-fsyntax-only", "-I",
-                              str(cdir), str(tu)], capture_output=True, text=True)
-        if lang[1] == "c++" and "error trying to exec" in res.stderr:
-            continue  # no C++ front end installed
+    for _, res in compile_header_use(CC, cdir, tu):
         assert res.returncode == 0 and not res.stderr, res.stderr
 
 
 @pytest.mark.skipif(shutil.which("nm") is None, reason="no nm to list the object's symbols")
-def test_references_no_symbol_beyond_libm(strict_obj, planner):
+def test_references_no_symbol_beyond_libm(strict_obj, planner, undefined_symbols):
     obj = strict_obj[0]
-    undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True,
-                               check=True).stdout.split()
-    names = {u for u in undefined if u not in ("U", "w", "v")}
+    names, strong = undefined_symbols(obj, planner.lib_path)
     assert names <= LIBM | MEM, f"undefined beyond libm: {sorted(names - LIBM - MEM)}"
-    res = subprocess.run(["nm", "-D", "--undefined-only", str(planner.lib_path)],
-                         capture_output=True, text=True, check=True).stdout
-    strong = {ln.split()[-1].split("@")[0] for ln in res.splitlines() if ln.split()[0] == "U"}
     assert strong <= LIBM | MEM, f"the library needs {sorted(strong - LIBM - MEM)}"
     defined = subprocess.run(["nm", "-g", "--defined-only", str(obj)], capture_output=True,
                              text=True, check=True).stdout.split()

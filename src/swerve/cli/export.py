@@ -52,28 +52,32 @@ def export_c(
     one swerve_cpc_step per period. Beside either the planner (section III, Algorithm 1):
     swerve_planner.h and swerve_planner.c, one swerve_plan per detection, its configuration
     (friction, T_min, T_r, the car, the limits) given at run time."""
-    from swerve.export import build_table, write_c, write_planner
+    from swerve.export import (
+        build_lqr_table,
+        build_table,
+        write_c,
+        write_lqr,
+        write_planner,
+    )
     from swerve.units import kmh_to_mps
 
     try:
         veh, act, speeds, mus = _inputs(vehicle, speed_kmh, schedule, mu, actuator_delay,
                                         controller)
-        from rich.progress import Progress
-
+        vs = [kmh_to_mps(v) for v in speeds]
         if controller == "lqr-preview":
-            _export_lqr(veh, act, [kmh_to_mps(v) for v in speeds], mus, out, json_out)
-            return
-
-        with Progress(console=err, transient=True) as bar:
-            task = bar.add_task(f"designing {len(speeds) * len(mus)} CPCs", total=None)
-
-            def progress(done: int, total: int) -> None:
-                bar.update(task, total=total, completed=done,
-                           description=f"designing: {done}/{total}")
-
-            table = build_table(veh, act, [kmh_to_mps(v) for v in speeds], mus,
-                                progress=progress)
-        files = write_c(table, out) + write_planner(out)
+            table = _designed(f"designing {len(mus)} LQ preview trackers",
+                              lambda p: build_lqr_table(veh, act, vs, mus, progress=p))
+            files = write_lqr(table, out) + write_planner(out)
+            done = (f"{table.size} LQ preview design(s) at {mps_to_kmh(table.v_design):g} "
+                    f"km/h, one per friction; gains at {len(table.speeds)} speed(s), "
+                    f"{table.n_states} states, {table.n_h} preview samples")
+        else:
+            table = _designed(f"designing {len(speeds) * len(mus)} CPCs",
+                              lambda p: build_table(veh, act, vs, mus, progress=p))
+            files = write_c(table, out) + write_planner(out)
+            done = (f"{table.size} designs: {len(speeds)} speed(s) x {len(mus)} friction(s); "
+                    f"R_r of order {table.nr}")
     except SwerveError as e:
         _fail(e)
     except OSError as e:
@@ -84,39 +88,20 @@ def export_c(
         return
     for f in files:
         err.print(f"wrote {f}")
-    err.print(f"{table.size} designs: {len(speeds)} speed(s) x {len(mus)} friction(s); "
-              f"R_r of order {table.nr}")
+    err.print(done)
 
 
-def _export_lqr(veh, act, speeds, mus, out: Path, json_out: bool) -> None:
-    """``--controller lqr-preview``: design, write swerve_lqr.* and the planner, report."""
+def _designed(what: str, build):
+    """``build(progress)`` under a transient progress bar titled ``what``."""
     from rich.progress import Progress
 
-    from swerve.export import build_lqr_table, write_lqr, write_planner
+    with Progress(console=err, transient=True) as bar:
+        task = bar.add_task(what, total=None)
 
-    try:
-        with Progress(console=err, transient=True) as bar:
-            task = bar.add_task(f"designing {len(mus)} LQ preview trackers", total=None)
+        def progress(n: int, total: int) -> None:
+            bar.update(task, total=total, completed=n, description=f"designing: {n}/{total}")
 
-            def progress(done: int, total: int) -> None:
-                bar.update(task, total=total, completed=done,
-                           description=f"designing: {done}/{total}")
-
-            table = build_lqr_table(veh, act, speeds, mus, progress=progress)
-        files = write_lqr(table, out) + write_planner(out)
-    except SwerveError as e:
-        _fail(e)
-    except OSError as e:
-        _fail(SwerveError(f"--out: cannot write {out}: {e}"))
-    if json_out:
-        _print_json({"out": str(out), "files": [str(f) for f in files],
-                     "designs": table.size})
-        return
-    for f in files:
-        err.print(f"wrote {f}")
-    err.print(f"{table.size} LQ preview design(s) at {mps_to_kmh(table.v_design):g} km/h, one "
-              f"per friction; gains at {len(table.speeds)} speed(s), {table.n_states} states, "
-              f"{table.n_h} preview samples")
+        return build(progress)
 
 
 def _inputs(vehicle, speed_kmh, schedule, mu, actuator_delay, controller):

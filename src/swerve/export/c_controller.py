@@ -503,8 +503,9 @@ def _wrap_list(head: str, items: list[str], width: int = 100) -> str:
     return "\n".join(lines)
 
 
-def _params_comment(table: CPCTable) -> str:
-    """The vehicle and actuator the designs are for, one line each parameter."""
+def _params_comment(table) -> str:
+    """The vehicle and actuator the designs (of a CPC or LQ table) are for, one line each
+    parameter."""
     lines = [f" *   {f.name} = {getattr(table.vehicle, f.name)!r}"
              for f in fields(table.vehicle)]
     a = table.actuator
@@ -541,19 +542,24 @@ def render_tables(table: CPCTable) -> str:
               " = {\n" + ",\n".join(rows) + "\n};\n\n#endif /* SWERVE_CPC_TABLES_H */\n")
 
 
-def write_c(table: CPCTable, out_dir) -> list[Path]:
-    """Write ``swerve_cpc.h``, ``swerve_cpc.c`` and ``swerve_cpc_tables.h`` into ``out_dir``."""
+def write_files(out_dir, texts: dict[str, str]) -> list[Path]:
+    """Write each ``name: text`` of ``texts`` into ``out_dir`` (created), in order; the
+    paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    texts = {HEADER: render_header(table), SOURCE: render_source(table),
-             TABLES: render_tables(table)}
     paths = []
-    for name in FILES:
+    for name, text in texts.items():
         p = out / name
-        p.write_text(texts[name])
+        p.write_text(text)
         paths.append(p)
     return paths
 
 
+def write_c(table: CPCTable, out_dir) -> list[Path]:
+    """Write ``swerve_cpc.h``, ``swerve_cpc.c`` and ``swerve_cpc_tables.h`` into ``out_dir``."""
+    return write_files(out_dir, {HEADER: render_header(table), SOURCE: render_source(table),
+                                 TABLES: render_tables(table)})
+
+
 __all__ = ["FILES", "HEADER", "SOURCE", "TABLES", "lit", "render_header", "render_source",
-           "render_tables", "write_c"]
+           "render_tables", "write_c", "write_files"]

@@ -17,7 +17,6 @@ lqr_schedule`), so that the C is swerve's own tracker to the last bit.
 
 from __future__ import annotations
 
-from dataclasses import fields
 from pathlib import Path
 from string import Template
 
@@ -25,7 +24,7 @@ from swerve import __version__
 from swerve.control.baselines._common import V_FLOOR
 from swerve.control.design.lqr import PREVIEW_S
 from swerve.control.lqr import V_TOL
-from swerve.export.c_controller import _wrap_list, lit
+from swerve.export.c_controller import _params_comment, _wrap_list, lit, write_files
 from swerve.export.lqr_reference import LQRTable
 from swerve.units import mps_to_kmh
 
@@ -452,13 +451,9 @@ def render_lqr_source(table: LQRTable) -> str:
 
 
 # ------------------------------------------------------------------------------- the tables
-def _params_comment(table: LQRTable) -> str:
+def _lqr_params_comment(table: LQRTable) -> str:
     """The vehicle, actuator and design the gains are for, one line each parameter."""
-    lines = [f" *   {f.name} = {getattr(table.vehicle, f.name)!r}"
-             for f in fields(table.vehicle)]
-    a = table.actuator
-    lines.append(" * actuator (eq. 5: w^2 / (s^2 + 2 xi w s + w^2) e^{-T_act s}):")
-    lines += [f" *   {f.name} = {getattr(a, f.name)!r}" for f in fields(a)]
+    lines = [_params_comment(table)]
     d = table.designs[0]
     lines.append(f" * designed for the dead time T_act + {d.allowance_s!r} s = "
                  f"{d.design_actuator.delay_s!r} s ({table.n_delay} past commands in x)")
@@ -499,7 +494,7 @@ def render_lqr_tables(table: LQRTable) -> str:
             + "\n#ifndef SWERVE_LQR_TABLES_H\n#define SWERVE_LQR_TABLES_H\n\n"
             + '#include "swerve_lqr.h"\n\n'
             + "/* Included by swerve_lqr.c only (the tables are static).\n *\n"
-            + f" * vehicle {table.vehicle.name} (eq. 1, SI):\n" + _params_comment(table)
+            + f" * vehicle {table.vehicle.name} (eq. 1, SI):\n" + _lqr_params_comment(table)
             + "\n *\n * Each friction node: one design of lqr-preview (design_lqr beside "
               "design_cpc at\n" + f" * {mps_to_kmh(table.v_design):g} km/h and the node's "
               "friction), its gains at every speed of the axis: the\n"
@@ -530,16 +525,9 @@ def render_lqr_tables(table: LQRTable) -> str:
 
 def write_lqr(table: LQRTable, out_dir) -> list[Path]:
     """Write ``swerve_lqr.h``, ``swerve_lqr.c`` and ``swerve_lqr_tables.h`` into ``out_dir``."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    texts = {LQR_HEADER: render_lqr_header(table), LQR_SOURCE: render_lqr_source(table),
-             LQR_TABLES: render_lqr_tables(table)}
-    paths = []
-    for name in LQR_FILES:
-        p = out / name
-        p.write_text(texts[name])
-        paths.append(p)
-    return paths
+    return write_files(out_dir, {LQR_HEADER: render_lqr_header(table),
+                                 LQR_SOURCE: render_lqr_source(table),
+                                 LQR_TABLES: render_lqr_tables(table)})
 
 
 __all__ = ["LQR_FILES", "LQR_HEADER", "LQR_SOURCE", "LQR_TABLES", "render_lqr_header",

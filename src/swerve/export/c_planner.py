@@ -62,14 +62,9 @@ ERRORS = {
 
 def write_planner(out_dir) -> list[Path]:
     """Copy ``swerve_planner.h`` and ``swerve_planner.c`` into ``out_dir`` (created)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name in PLANNER_FILES:
-        p = out / name
-        shutil.copyfile(CSRC / name, p)
-        paths.append(p)
-    return paths
+    from swerve.export.c_controller import write_files
+
+    return write_files(out_dir, {name: (CSRC / name).read_text() for name in PLANNER_FILES})
 
 
 # ----------------------------------------------------------------------------- the layout

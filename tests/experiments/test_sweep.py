@@ -5,6 +5,7 @@ import csv
 import json
 from importlib import resources
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -22,7 +23,7 @@ from swerve.experiments.sweep import (
     sweep,
     write_sweep,
 )
-from swerve.scenarios.builtin import load
+from swerve.scenarios.builtin import builtin_names, load, load_case
 
 ZAM = str(resources.files("swerve.scenarios") / "commonroad_files" / "ZAM_Over-1_1.xml")
 GRID = SweepGrid(speeds_kmh=(60.0, 90.0), gaps_m=(12.0, 25.0, 40.0), mus=(0.9,))
@@ -75,6 +76,18 @@ def test_a_point_replaces_speed_gap_and_friction_and_lasts_past_the_obstacle():
     # an obstacle as fast as the ego car is never passed: the scenario's own duration
     assert point_case("paper-scenario-2", 50.0, 80.0, 0.9).scenario.scenario.duration_s == \
         base.scenario.duration_s
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_every_builtin_gives_sweep_points_its_road_kept(name):
+    # a road of [[road.segment]] (s-bend) was refused: its dump also gave the constant curvature
+    base = load(name)
+    case = point_case(name, 80.0, 35.0, 0.7)
+    sc = case.scenario
+    assert sc.road.segment == base.road.segment and sc.road.friction == 0.7
+    assert sc.obstacle[0].x_m == 35.0 and sc.ego.speed_kmh == 80.0
+    s = np.linspace(0.0, min(case.road.length, load_case(name).road.length), 50)
+    assert case.road.curvature(s) == pytest.approx(load_case(name).road.curvature(s), abs=1e-9)
 
 
 def test_the_map_agrees_with_the_planners_last_point_to_steer(small):

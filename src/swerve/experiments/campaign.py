@@ -286,7 +286,7 @@ def _case(source: str, point: dict):
     from swerve.experiments.run import case_from_scenario
     from swerve.scenarios.schema import Scenario
 
-    d = case.scenario.model_dump()
+    d = case.scenario.to_dict()
     first = d["obstacle"][0]
     if lat is not None:
         first["lateral_speed_mps"] = float(lat)
@@ -296,7 +296,7 @@ def _case(source: str, point: dict):
     if delay is not None:
         first["detected_at_s"] = first["detected_at_s"] + float(delay)
         d["scenario"]["duration_s"] = min(d["scenario"]["duration_s"] + float(delay), 600.0)
-    new = case_from_scenario(Scenario.model_validate(d))
+    new = case_from_scenario(Scenario.from_dict(d, case.scenario.scenario.name))
     return dataclasses.replace(new, stop_when_passed=new.tracks[0].id)
 
 

@@ -178,7 +178,7 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
 
     sc = load(source)
     name = sc.scenario.name + point
-    d = sc.model_dump()
+    d = sc.to_dict()
     d["ego"]["speed_kmh"] = speed_kmh
     d["road"]["friction"] = mu
     if not keep_min_period:  # the point's own speed and friction give its own T_min
@@ -190,7 +190,7 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
                                             v, sc.vehicle.params().length,
                                             at_least=d["scenario"]["duration_s"])
     d["scenario"]["name"] = name
-    case = case_from_scenario(Scenario.model_validate(d))
+    case = case_from_scenario(Scenario.from_dict(d, name))
     return dataclasses.replace(case, stop_when_passed=case.tracks[0].id)
 
 

@@ -237,6 +237,14 @@ class Scenario(_Strict):
             )
         return self
 
+    def to_dict(self) -> dict:
+        """The scenario as a dict that :meth:`from_dict` takes back (to edit and re-validate):
+        a road of ``[[road.segment]]`` without the constant curvature it must not also give."""
+        d = self.model_dump()
+        if d["road"].get("segment") is not None:
+            d["road"].pop("curvature_1pm", None)
+        return d
+
     @classmethod
     def from_dict(cls, data: dict, source: str = "scenario") -> Scenario:
         """Validate a parsed TOML document; a ``ScenarioError`` names the first bad key."""

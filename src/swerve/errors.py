@@ -57,7 +57,9 @@ def check_range(
     err: type[SwerveError] = ParameterError,
 ) -> float:
     """Return ``float(value)`` if finite and inside the range, else raise ``err`` naming it."""
-    x = check_finite(name, value, err)
+    # a float is checked inline (a control step validates a few dozen of them)
+    x = value if type(value) is float and value - value == 0.0 else check_finite(name, value,
+                                                                                   err)
     bad_lo = lo is not None and (x <= lo if lo_open else x < lo)
     bad_hi = hi is not None and (x >= hi if hi_open else x > hi)
     if bad_lo or bad_hi:

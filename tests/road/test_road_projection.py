@@ -129,3 +129,21 @@ def test_bad_s_guess_raises():
     line = ReferencePath.straight(100.0)
     assert line.project(30.0, 1.0, s_guess=1e9) == pytest.approx((30.0, 1.0, 0.0, 0.0))
     assert line.project(30.0, 1.0, s_guess=-1e9) == pytest.approx((30.0, 1.0, 0.0, 0.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), spread=st.floats(0.5, 80.0))
+def test_vectorised_projection_is_the_global_scans(seed, spread):
+    # project_many prunes its nearest-sample search by blocks: the same answer, to the bit, as
+    # the global scan of project_index, on a winding road and on points near and far from it
+    rng = np.random.default_rng(seed)
+    knots = np.linspace(0.0, 600.0, 7)
+    p = ReferencePath.from_curvature(knots, rng.uniform(-0.02, 0.02, 7))
+    i = rng.integers(0, len(p.s), 300)
+    px = p.x[i] + rng.normal(0.0, spread, 300)
+    py = p.y[i] + rng.normal(0.0, spread, 300)
+    s_v, e_v = p.to_frenet(px, py)
+    one = [project_index(p.s, p.x, p.y, p.psi, p.kappa, float(a), float(b), -1)
+           for a, b in zip(px, py, strict=True)]
+    assert np.array_equal(s_v, [r[1] for r in one])
+    assert np.array_equal(e_v, [r[2] for r in one])

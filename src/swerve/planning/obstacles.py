@@ -21,6 +21,7 @@ pedestrian walking across keeps its length along the road).
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Hashable
 from dataclasses import dataclass, field
@@ -46,6 +47,13 @@ def road_box(length, width, yaw):
     """(L, W) of the road-aligned box around a footprint of ``length`` x ``width`` at ``yaw``."""
     c = np.abs(np.cos(yaw))
     s = np.abs(np.sin(yaw))
+    return length * c + width * s, length * s + width * c
+
+
+def _box(length: float, width: float, yaw: float) -> tuple[float, float]:
+    """:func:`road_box` of one footprint, in floats."""
+    c = abs(math.cos(yaw))
+    s = abs(math.sin(yaw))
     return length * c + width * s, length * s + width * c
 
 
@@ -80,8 +88,7 @@ class Obstacle:
     @property
     def bbox(self) -> tuple[float, float]:
         """(L, W) of the road-aligned bounding box: the heading folded in (section III-A)."""
-        L, W = road_box(self.length, self.width, self.heading)
-        return float(L), float(W)
+        return _box(self.length, self.width, self.heading)
 
     def moved(self, t: float) -> Obstacle:
         """The obstacle t later at constant velocity, gap measured from the ego's t=0 front."""
@@ -134,6 +141,8 @@ class ObstacleTrack:
     t_vanish: float = math.inf
     samples: TrackSamples | None = field(default=None, compare=False, repr=False)
     _G: np.ndarray = field(init=False, repr=False, compare=False)  # the pieces, as a table
+    _P: tuple = field(init=False, repr=False, compare=False)  # ... as tuples of floats
+    _T: tuple = field(init=False, repr=False, compare=False)  # their start times
 
     def __post_init__(self) -> None:
         name = f"obstacle[{self.id}]"
@@ -166,6 +175,8 @@ class ObstacleTrack:
                 raise ScenarioError(f"{name}.change: at_s must not decrease")
             last = c.at_s
         object.__setattr__(self, "_G", np.array(self._segments(), dtype=float))
+        object.__setattr__(self, "_P", tuple(tuple(float(x) for x in r) for r in self._G))
+        object.__setattr__(self, "_T", tuple(r[0] for r in self._P))
 
     @classmethod
     def from_obstacle(cls, o, changes=(), **kw) -> ObstacleTrack:
@@ -201,10 +212,13 @@ class ObstacleTrack:
 
     def state(self, t: float) -> tuple[float, float, float, float]:
         """(s_centre, y_centre, v_x, v_y) at time t (the tracker's view: see :meth:`report`)."""
-        s, y, vx, vy = self.states(np.array([float(t)]))
+        # :meth:`states` at one time, in floats (a run asks every control step)
+        t = float(t)
+        t0, s, y, vx, vy = self._P[max(bisect.bisect_right(self._T, t) - 1, 0)]
         if self.samples is not None:  # the true position, the model's velocity
-            s, y = self._sampled(np.array([float(t)]))[:2]
-        return float(s[0]), float(y[0]), float(vx[0]), float(vy[0])
+            sm = self.samples
+            return float(np.interp(t, sm.t, sm.s)), float(np.interp(t, sm.t, sm.y)), vx, vy
+        return s + vx * (t - t0), y + vy * (t - t0), vx, vy
 
     def _sampled(self, t):
         sm = self.samples
@@ -217,6 +231,26 @@ class ObstacleTrack:
         if self.heading is not None:
             return np.full(np.broadcast(vx, vy).shape, float(self.heading))
         return np.where(vx > YAW_MIN_SPEED, np.arctan2(vy, np.maximum(vx, 1e-9)), 0.0)
+
+    def _yaw(self, v_x: float, v_y: float) -> float:
+        """:meth:`relative_yaw` of one velocity, a float."""
+        if self.heading is not None:
+            return float(self.heading)
+        return math.atan2(v_y, max(v_x, 1e-9)) if v_x > YAW_MIN_SPEED else 0.0
+
+    def footprint_at(self, t: float) -> tuple[float, float, float]:
+        """:meth:`footprint` at one time t, in floats."""
+        if self.samples is not None:
+            sm = self.samples
+            t = float(t)
+            return (float(np.interp(t, sm.t, sm.s)), float(np.interp(t, sm.t, sm.y)),
+                    float(np.interp(t, sm.t, sm.yaw)))
+        s, y, vx, vy = self.state(t)
+        return s, y, self._yaw(vx, vy)
+
+    def exists_at(self, t: float) -> bool:
+        """:meth:`exists` at one time t."""
+        return self.t_appear - 1e-9 <= t <= self.t_vanish + 1e-9
 
     def footprint(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """True footprint centre (s, y) and yaw relative to the road at times t (the truth)."""
@@ -251,14 +285,14 @@ class ObstacleTrack:
     def report(self, t: float, s_ego: float):
         """The tracker's report at t: a planner Obstacle, gap from the ego front at ``s_ego``
         (its station from the t = 0 front bumper); None when it does not exist at t."""
-        if not bool(self.exists(t)):
+        if not self.exists_at(t):
             return None
         s_c, y, vx, vy = self.state(t)
         if self.heading is not None:
-            L_bb, _ = road_box(self.length, self.width, self.heading)
-            return Obstacle(s=s_c - 0.5 * float(L_bb) - s_ego, y=y, length=self.length,
+            L_bb, _ = _box(self.length, self.width, self.heading)
+            return Obstacle(s=s_c - 0.5 * L_bb - s_ego, y=y, length=self.length,
                             width=self.width, v_x=vx, v_y=vy, heading=self.heading, id=self.id)
-        L, W = self.bounding_box(vx, vy)
+        L, W = _box(self.length, self.width, self._yaw(vx, vy))
         return Obstacle(s=s_c - 0.5 * L - s_ego, y=y, length=L, width=W, v_x=vx, v_y=vy,
                         id=self.id)
 

@@ -174,8 +174,13 @@ def project_index(s, x, y, psi, kappa, px, py, i_guess):
     point moves little). ``e`` is the signed lateral offset, left of the path positive. Beyond
     the ends the path is extended as a straight line with the end heading and curvature 0.
     """
+    return _project_from(s, x, y, psi, kappa, px, py, _nearest_sample(x, y, px, py, i_guess))
+
+
+@njit(cache=True)
+def _project_from(s, x, y, psi, kappa, px, py, j):
+    """:func:`project_index` from the nearest sample j."""
     n = s.shape[0]
-    j = _nearest_sample(x, y, px, py, i_guess)
     # the segment after sample j if the point is ahead of it (central chord as tangent)
     if j == 0:
         i = 0
@@ -209,17 +214,70 @@ def project_index(s, x, y, psi, kappa, px, py, i_guess):
     return i, s_p, e, psi_p, kappa_p
 
 
+BLOCK = 32
+"""Samples per block of :func:`project_many`'s pruned global search."""
+
+
+@njit(cache=True)
+def _blocks(x, y):
+    """(centre sample, radius) of each block of BLOCK samples: no sample of a block is farther
+    from its centre sample than the radius."""
+    n = x.shape[0]
+    nb = (n + BLOCK - 1) // BLOCK
+    cen = np.empty(nb, dtype=np.int64)
+    rad = np.empty(nb)
+    for b in range(nb):
+        lo = b * BLOCK
+        hi = min(lo + BLOCK, n)
+        c = (lo + hi - 1) // 2
+        r = 0.0
+        for j in range(lo, hi):
+            r = max(r, math.hypot(x[j] - x[c], y[j] - y[c]))
+        cen[b] = c
+        rad[b] = r
+    return cen, rad
+
+
+@njit(cache=True)
+def _nearest_pruned(x, y, px, py, cen, rad, dc):
+    """The global nearest sample (the first of equals, as :func:`_nearest_sample`'s global
+    scan), scanning only the blocks that can hold it: a block whose centre is farther than the
+    nearest centre by more than its radius cannot (triangle inequality)."""
+    nb = cen.shape[0]
+    ub = np.inf
+    for b in range(nb):
+        dc[b] = math.hypot(x[cen[b]] - px, y[cen[b]] - py)
+        ub = min(ub, dc[b])
+    n = x.shape[0]
+    best = -1
+    dbest = np.inf
+    for b in range(nb):
+        if dc[b] - rad[b] > ub * (1.0 + 1e-12) + 1e-12:
+            continue
+        for j in range(b * BLOCK, min(b * BLOCK + BLOCK, n)):
+            d = (x[j] - px) ** 2 + (y[j] - py) ** 2
+            if d < dbest:
+                dbest = d
+                best = j
+    return best
+
+
 @njit(cache=True)
 def project_many(s, x, y, psi, kappa, px, py):
     """Global projection of every point: arrays ``(s_p, e, psi_p, kappa_p)``."""
+    # each point's nearest sample by the pruned search (the global scan's answer), then the
+    # projection from it as project_index's
     m = px.shape[0]
     s_out = np.empty(m)
     e_out = np.empty(m)
     psi_out = np.empty(m)
     k_out = np.empty(m)
+    cen, rad = _blocks(x, y)
+    dc = np.empty(cen.shape[0])
     for k in range(m):
-        _, s_out[k], e_out[k], psi_out[k], k_out[k] = project_index(
-            s, x, y, psi, kappa, px[k], py[k], -1
+        j = _nearest_pruned(x, y, px[k], py[k], cen, rad, dc)
+        _, s_out[k], e_out[k], psi_out[k], k_out[k] = _project_from(
+            s, x, y, psi, kappa, px[k], py[k], j
         )
     return s_out, e_out, psi_out, k_out
 

@@ -38,10 +38,12 @@ def footprint_clearance(ego_poly: np.ndarray, obstacle_polys: dict[int, np.ndarr
                         t: np.ndarray, present: dict[int, np.ndarray] | None = None
                         ) -> ExecutedClearance:
     """Min distance between the ego polygons and each obstacle's polygons at the same times
-    (only where ``present[id]`` is True, when given: an obstacle off the map is nowhere)."""
+    (only where ``present[id]`` is True, when given: an obstacle off the map is nowhere; and
+    where both have a polygon: a None is no footprint)."""
     best, t_best, who, first = np.inf, float(t[0]), None, None
     for oid, polys in obstacle_polys.items():
         d = shapely.distance(ego_poly, polys)
+        d = np.where(np.isnan(d), np.inf, d)
         if present is not None and oid in present:
             d = np.where(present[oid], d, np.inf)
         k = int(np.argmin(d))

@@ -179,15 +179,44 @@ def _executed_check(case: Case, t, cx, cy, yaw, vehicle):
     """(clearance, collisions) of the executed footprint on a 4x finer time grid (2.5 ms at
     100 Hz logging)."""
     tf, fx, fy, fyaw = densify(t, 4, cx, cy, np.unwrap(yaw))
-    ego_poly = rectangles(fx, fy, fyaw, vehicle.length, vehicle.width)
-    obs_geo = {}  # id -> (polygons, x, y, present) on the fine grid
+    r_ego = 0.5 * math.hypot(vehicle.length, vehicle.width)
+    worlds, near = {}, np.zeros(len(tf), dtype=bool)
     for tr in case.tracks:
         xw, yw, pw = _world_footprint(case.road, tr, tf, case.s_front0)
-        obs_geo[tr.id] = (rectangles(xw, yw, pw, tr.length, tr.width), xw, yw, tr.exists(tf))
+        there = tr.exists(tf)
+        worlds[tr.id] = (xw, yw, pw, there)
+        near |= _within_reach(fx, fy, xw, yw, there, r_ego + 0.5 * math.hypot(tr.length,
+                                                                               tr.width))
+    # footprints only where a contact or the closest approach can be (None elsewhere: no
+    # polygon, no contact, no distance)
+    ego_poly = _polygons_at(near, fx, fy, fyaw, vehicle.length, vehicle.width)
+    obs_geo = {}  # id -> (polygons, x, y, present) on the fine grid
+    for tr in case.tracks:
+        xw, yw, pw, there = worlds[tr.id]
+        obs_geo[tr.id] = (_polygons_at(near, xw, yw, pw, tr.length, tr.width), xw, yw,
+                          there & near)
     clr = footprint_clearance(ego_poly, {k: g[0] for k, g in obs_geo.items()}, tf,
                               {k: g[3] for k, g in obs_geo.items()})
     hits = collisions(tf, (fx, fy, fyaw), ego_poly, obs_geo, vehicle.length, vehicle.width)
     return clr, hits
+
+
+def _within_reach(ex, ey, ox, oy, there, r_sum: float) -> np.ndarray:
+    """The times at which two footprints (centres (ex, ey) and (ox, oy), circumradii summing
+    to ``r_sum``) can be at the smallest distance they reach while ``there``: their distance
+    is at most the centres' and at least that less ``r_sum``."""
+    dc = np.hypot(ox - ex, oy - ey)
+    dc = np.where(there & np.isfinite(dc), dc, np.inf)
+    ub = float(np.min(dc)) if dc.size else np.inf
+    return dc - r_sum <= ub + 1e-9
+
+
+def _polygons_at(mask, cx, cy, yaw, length: float, width: float) -> np.ndarray:
+    """Footprint rectangles where ``mask`` holds, None elsewhere (an object array)."""
+    out = np.full(len(mask), None, dtype=object)
+    if mask.any():
+        out[mask] = rectangles(cx[mask], cy[mask], yaw[mask], length, width)
+    return out
 
 
 def _outcome(collided: bool, res: SimResult, log) -> tuple[str, str]:

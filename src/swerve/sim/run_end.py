@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from swerve.planning.obstacles import road_box
 
 STANDSTILL_MPS = 0.05
@@ -35,8 +33,8 @@ class RunEnd:
             return "recording_end"
         if self._passing is not None:
             tr = self._passing
-            s_c, _, yaw = tr.footprint(np.array([t]))
-            front = float(s_c[0]) + 0.5 * float(road_box(tr.length, tr.width, yaw[0])[0])
+            s_c, _, yaw = tr.footprint_at(t)
+            front = s_c + 0.5 * float(road_box(tr.length, tr.width, yaw)[0])
             if self.t_passed is None and s_front - veh.length - case.s_front0 > front:
                 self.t_passed = t
             if self.t_passed is not None and t >= self.t_passed + PASS_SETTLE_S:
@@ -52,7 +50,7 @@ class RunEnd:
         pr = case.road.project(out[0], out[1], self._s)
         s_ego, y_ego = pr.s - case.s_front0 + veh.cog_to_centre, pr.e
         for tr in case.tracks:
-            if not bool(tr.exists(t)):
+            if not tr.exists_at(t):
                 continue
             s_c, y, vx, vy = tr.state(t)
             if abs(y - y_ego) > 0.5 * (tr.width + veh.width) + 0.5:

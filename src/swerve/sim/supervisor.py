@@ -247,7 +247,7 @@ class Supervisor:
         obs = self._obstacles(t, ego)
         for tr in self.tracks:  # down to the speed of what it braked for, even once that is
             # behind it (passed through after a contact: then it stops)
-            if (tr.id == self._brake_for and bool(tr.exists(t))
+            if (tr.id == self._brake_for and tr.exists_at(t)
                     and ego.v > tr.state(t)[2] + RELEASE_DV_MPS):
                 return False
         if obs and not isinstance(plan(ego, self.road_now, obs, self.config), NoThreat):

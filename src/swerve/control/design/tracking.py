@@ -26,6 +26,7 @@ error by 2-3 times, the envelope covers it, ``tests/control/test_tracking_predic
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass, field
 
@@ -253,10 +254,44 @@ class TrackingPredictor:
         return self
 
 
+MODELS_KEPT = 8
+"""Tracking models :func:`tracking_model` keeps (the designs of a campaign chunk's runs)."""
+MARGINS_KEPT = 512
+"""Margins a tracking model remembers, by path (a run's warm-up plans are every run's)."""
+_MODELS: collections.OrderedDict = collections.OrderedDict()
+
+
 def tracking_model(design):
     """``predict(path, v) -> margin`` [m] for :func:`swerve.planning.margin.plan_with_margin`:
-    :meth:`TrackingPredictor.margin` with one predictor per speed (to 0.1 m/s)."""
+    :meth:`TrackingPredictor.margin` with one predictor per speed (to 0.1 m/s); one model per
+    design (the last :data:`MODELS_KEPT`), shared by its runs: a margin is a function of the
+    design, the speed and the path alone, remembered for the last :data:`MARGINS_KEPT`
+    paths."""
+    key = id(design)
+    hit = _MODELS.get(key)
+    if hit is not None and hit[0] is design:
+        _MODELS.move_to_end(key)
+        return hit[1]
+    model = _tracking_model(design)
+    _MODELS[key] = (design, model)  # the design is held: its id is not reused while kept
+    while len(_MODELS) > MODELS_KEPT:
+        _MODELS.popitem(last=False)
+    return model
+
+
+def _tracking_model(design):
     cache: dict[float, TrackingPredictor] = {}
+    memo: collections.OrderedDict = collections.OrderedDict()
+
+    def remembered(path, v: float, nominal: bool) -> float:
+        key = (round(float(v), 1), nominal, float(path.v), float(path.kappa),
+               float(path.t_finish), path.segs.tobytes())
+        m = memo.get(key)
+        if m is None:
+            m = memo[key] = at(v).margin(path, nominal=nominal)
+            if len(memo) > MARGINS_KEPT:
+                memo.popitem(last=False)
+        return m
 
     def at(v: float) -> TrackingPredictor:
         key = round(float(v), 1)
@@ -270,10 +305,10 @@ def tracking_model(design):
         return at(v).prepare()
 
     def predict(path, v: float) -> float:
-        return at(v).margin(path)
+        return remembered(path, v, False)
 
     def nominal(path, v: float) -> float:
-        return at(v).margin(path, nominal=True)
+        return remembered(path, v, True)
 
     predict.nominal = nominal  # the best estimate (swerve.planning.margin._least_bad)
     predict.warm = warm  # before the loop starts, so that plan latencies measure planning

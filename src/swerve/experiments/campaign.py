@@ -348,7 +348,25 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
 def run_chunk(source: str, points: list[dict], design, plant, oracles: bool,
               planner_impl: str = "python") -> list[dict]:
     """A chunk of points sharing one design."""
+    _freeze_once()
     return [run_point(source, p, design, plant, oracles, planner_impl) for p in points]
+
+
+_FROZEN = False
+
+
+def _freeze_once() -> None:
+    """Once per worker process, after its first design: what is alive then (the modules, the
+    compiled kernels) leaves the garbage collector's view. A full collection of a worker's
+    heap otherwise costs about 90 ms, paid every ~15 points; the points' own garbage is
+    collected as before."""
+    global _FROZEN
+    if not _FROZEN:
+        import gc
+
+        gc.collect()
+        gc.freeze()
+        _FROZEN = True
 
 
 # ---------------------------------------------------------------------------------- storage

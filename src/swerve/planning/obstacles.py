@@ -36,6 +36,7 @@ MAX_BEHIND_M = 200.0
 """Farthest an obstacle's rear may start behind the ego front bumper [m]."""
 MAX_SIZE_M = 50.0
 """Largest obstacle length or width [m] (a wall, a barrier across the whole road)."""
+_INF = math.inf
 
 
 def _chk(name: str, value: float, lo=None, hi=None, **kw) -> float:
@@ -74,16 +75,28 @@ class Obstacle:
     _row: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _chk("obstacle.s", self.s, unit="m")
-        _chk("obstacle.y", self.y, unit="m")
-        _chk("obstacle.length", self.length, 0.0, MAX_SIZE_M, lo_open=True, unit="m")
-        _chk("obstacle.width", self.width, 0.0, MAX_SIZE_M, lo_open=True, unit="m")
-        _chk("obstacle.v_x", self.v_x, -100.0, 100.0, unit="m/s")
-        _chk("obstacle.v_y", self.v_y, -50.0, 50.0, unit="m/s")
-        _chk("obstacle.heading", self.heading, -math.pi, math.pi, unit="rad")
+        if not self._ok():  # the field-by-field checks name the first bad one
+            _chk("obstacle.s", self.s, unit="m")
+            _chk("obstacle.y", self.y, unit="m")
+            _chk("obstacle.length", self.length, 0.0, MAX_SIZE_M, lo_open=True, unit="m")
+            _chk("obstacle.width", self.width, 0.0, MAX_SIZE_M, lo_open=True, unit="m")
+            _chk("obstacle.v_x", self.v_x, -100.0, 100.0, unit="m/s")
+            _chk("obstacle.v_y", self.v_y, -50.0, 50.0, unit="m/s")
+            _chk("obstacle.heading", self.heading, -math.pi, math.pi, unit="rad")
         L, W = self.bbox
         object.__setattr__(self, "_row", (float(self.s), L, W, float(self.y), float(self.v_x),
                                           float(self.v_y)))
+
+    def _ok(self) -> bool:
+        """Every field in range, in one expression (a run's tracker reports one per road user
+        and control step); False also for NaN or a non-number."""
+        try:
+            return bool(-_INF < self.s < _INF and -_INF < self.y < _INF
+                        and 0.0 < self.length <= MAX_SIZE_M and 0.0 < self.width <= MAX_SIZE_M
+                        and -100.0 <= self.v_x <= 100.0 and -50.0 <= self.v_y <= 50.0
+                        and -math.pi <= self.heading <= math.pi)
+        except TypeError:
+            return False
 
     @property
     def bbox(self) -> tuple[float, float]:

@@ -53,16 +53,8 @@ class EgoState:
     _row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _chk("ego.v", self.v, 0.5, 100.0, unit="m/s")
-        _chk("ego.y", self.y)
-        _chk("ego.psi", self.psi, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True,
-             unit="rad")
-        _chk("ego.rho", self.rho, -1.0, 1.0, unit="1/m")
-        _chk("ego.length", self.length, 0.0, 30.0, lo_open=True, unit="m")
-        _chk("ego.width", self.width, 0.0, 5.0, lo_open=True, unit="m")
-        _chk("ego.s", self.s, unit="m")
-        if self.a_brake is not None:
-            _chk("ego.a_brake", self.a_brake, 0.0, 20.0, unit="m/s^2")
+        if not _ego_ok(self):  # the field-by-field checks name the first bad one
+            _check_ego(self)
         object.__setattr__(self, "_row", np.array(
             [self.v, self.y, self.psi, self.rho, self.length, self.width,
              math.nan if self.a_brake is None else self.a_brake], dtype=float))
@@ -71,6 +63,36 @@ class EgoState:
     def from_vehicle(cls, vehicle: VehicleParams, v: float, **kw: float) -> EgoState:
         """An ego state with the footprint of ``vehicle``."""
         return cls(v=v, length=vehicle.length, width=vehicle.width, **kw)
+
+
+def _ego_ok(e) -> bool:
+    """Every field of an EgoState in range, in one expression (a run builds one per control
+    step); False also for NaN or a non-number (then :func:`_check_ego` says which)."""
+    try:
+        return bool(0.5 <= e.v <= 100.0 and -_INF < e.y < _INF and -_HALF_PI < e.psi < _HALF_PI
+                    and -1.0 <= e.rho <= 1.0 and 0.0 < e.length <= 30.0
+                    and 0.0 < e.width <= 5.0 and -_INF < e.s < _INF
+                    and (e.a_brake is None or 0.0 <= e.a_brake <= 20.0))
+    except TypeError:
+        return False
+
+
+_INF = math.inf
+_HALF_PI = math.pi / 2
+
+
+def _check_ego(self) -> None:
+    """The EgoState checks, field by field."""
+    _chk("ego.v", self.v, 0.5, 100.0, unit="m/s")
+    _chk("ego.y", self.y)
+    _chk("ego.psi", self.psi, -math.pi / 2, math.pi / 2, lo_open=True, hi_open=True,
+         unit="rad")
+    _chk("ego.rho", self.rho, -1.0, 1.0, unit="1/m")
+    _chk("ego.length", self.length, 0.0, 30.0, lo_open=True, unit="m")
+    _chk("ego.width", self.width, 0.0, 5.0, lo_open=True, unit="m")
+    _chk("ego.s", self.s, unit="m")
+    if self.a_brake is not None:
+        _chk("ego.a_brake", self.a_brake, 0.0, 20.0, unit="m/s^2")
 
 
 @dataclass(frozen=True, slots=True)
@@ -311,8 +333,8 @@ class PlannedPath:
 
     def state(self, t: float) -> tuple[float, float, float]:
         """(y, psi, rho) at time t."""
-        y, p, r = self._eval(t)[0]
-        return float(y), float(p), float(r + self.kappa)
+        y, p, r = kn.state_at(self.segs, self.segs.shape[0], self.v, float(t))
+        return y, p, r + self.kappa
 
     def psi_peak(self) -> float:
         """max |psi| over t >= 0, closed form."""

@@ -84,9 +84,12 @@ def resample_parametric(fn: CurveFn, u_breaks: np.ndarray, ds: float,
     ``u_breaks`` are parameter values where r may be less smooth (spline knots); each interval
     between them is split into pieces no longer than ``du_max`` in ``u``.
     """
-    grid = [np.linspace(a, b, max(1, math.ceil((b - a) / du_max)) + 1)[:-1]
-            for a, b in zip(u_breaks[:-1], u_breaks[1:], strict=True)]
-    u = np.concatenate([*grid, u_breaks[-1:]])
+    # each interval [a, b) in n equal pieces, a + k (b - a) / n (np.linspace's values)
+    a, b = u_breaks[:-1], u_breaks[1:]
+    n = np.maximum(1, np.ceil((b - a) / du_max)).astype(np.int64)
+    piece = np.repeat(np.arange(len(a)), n)
+    k = np.arange(piece.shape[0]) - np.repeat(np.cumsum(n) - n, n)
+    u = np.concatenate([k * ((b - a) / n)[piece] + a[piece], u_breaks[-1:]])
     h = np.diff(u)
     sp = _speed(fn, u[:-1, None] + h[:, None] * _GL_X[None, :])
     seg = (sp * _GL_W).sum(axis=1) * h

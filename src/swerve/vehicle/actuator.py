@@ -245,24 +245,10 @@ class BrakeParams:
         a_max = mu * g
         if a_y <= 1e-9:
             return a_max
-        h = vehicle.h_cg
+        from swerve.vehicle.cornering import cornering_limit  # numba: loaded when needed
 
-        def ok(a_b: float) -> bool:
-            u = min(a_b / a_max, 0.9539)  # the plant keeps >= 30 % lateral grip
-            ell = math.sqrt(1.0 - u * u)
-            front = mu * ell * (g * vehicle.l_r + a_b * h) >= a_y * vehicle.l_r
-            rear = mu * ell * (g * vehicle.l_f - a_b * h) >= a_y * vehicle.l_f
-            return front and rear
-
-        if ok(a_max):
-            return a_max
-        if not ok(0.0):
-            return 0.0
-        lo, hi = 0.0, a_max
-        for _ in range(30):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-        return lo
+        return cornering_limit(float(a_y), float(a_max), float(mu), float(g),
+                               float(vehicle.l_f), float(vehicle.l_r), float(vehicle.h_cg))
 
     def stopping_distance(self, v: float, a_max: float) -> float:
         """Distance [m] to stop from ``v`` with the delay and jerk ramp, then ``a_max``

@@ -60,6 +60,39 @@ def test_points_are_the_axes_product_and_keys_are_stable(tmp_path):
     assert point_key({"gyro_bias_radps": 0.0, "gap_m": 30.0}) == point_key(pts[0])
 
 
+@pytest.mark.parametrize("design_axis", ["mu", "design_mu"])
+def test_design_groups_stream_every_point_once_one_design_each(design_axis):
+    import numpy as np
+
+    from swerve.experiments.campaign import (
+        Campaign,
+        _design_key,
+        _todo_chunks,
+        design_groups,
+        key_int,
+    )
+
+    axes = {"gap_m": (20.0, 40.0, 60.0), "speed_kmh": (50.0, 90.0), "seed": (0, 1),
+            design_axis: (0.5, 0.9)}
+    if design_axis == "design_mu":
+        axes["mu"] = (0.4, 1.0)
+    c = Campaign("paper-scenario-1", None, axes, chunk_size=4)
+    streamed = [(k, p) for k, pts in design_groups(c) for p in pts]
+    assert sorted(point_key(p) for _, p in streamed) == sorted(point_key(p) for p in c.points())
+    assert len({k for k, _ in streamed}) == 4  # speed x the friction designed for
+    assert all(k == _design_key(c.scenario, p) for k, p in streamed)
+    assert all(list(p) == list(axes) for _, p in streamed)  # the axes' order, as points()
+    # the points already done are skipped; every chunk is one design's, at most chunk_size
+    done = np.unique(np.array([key_int(point_key(p)) for p in list(c.points())[::3]],
+                              dtype=np.uint64))
+    chunks = list(_todo_chunks(c, done))
+    left = [p for _, ch in chunks for p in ch]
+    assert len(left) == c.n_points - done.shape[0]
+    assert all(len(ch) <= 4 and all(_design_key(c.scenario, p) == k for p in ch)
+               for k, ch in chunks)
+    assert not {point_key(p) for p in left} & {point_key(p) for p in list(c.points())[::3]}
+
+
 @pytest.mark.parametrize("text, key", [
     ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nspeed = [1]\n", "axes.speed"),
     ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nmu = [0.5, -1]\n", "axes.mu"),
@@ -140,7 +173,7 @@ def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_
 
 
 def test_bench_campaign_counts_its_points_and_times_designs_apart():
-    from swerve.experiments.campaign import BENCH_AXES, bench_campaign
+    from swerve.bench.campaign import BENCH_AXES, bench_campaign
 
     assert len(BENCH_AXES["speed_kmh"]) * len(BENCH_AXES["gap_m"]) * len(BENCH_AXES["mu"]) >= 400
     res = bench_campaign(1, limit=2)

@@ -37,7 +37,7 @@ def bench_campaign(
 ) -> None:
     """Campaign throughput: 405 closed-loop points of paper-scenario-1 (single-track plant,
     speed x gap x friction) per second of wall time, the designs timed apart."""
-    from swerve.experiments.campaign import bench_campaign as run
+    from swerve.bench.campaign import bench_campaign as run
 
     res = run(workers)
     if json_out:

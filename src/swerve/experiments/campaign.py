@@ -30,8 +30,10 @@ Execution: Dask distributed, an in-process ``LocalCluster`` of ``workers`` proce
 default, or an existing cluster (``scheduler`` = ``tcp://HOST:PORT``). Points run in chunks
 (``chunk_size``, one design each); each finished chunk is appended to the Parquet dataset
 ``rows/`` (pyarrow: one ``part-*.parquet`` per chunk, written whole then renamed), so a re-run of
-an interrupted campaign skips the points already there (by ``point_key``), and memory holds a
-chunk, not the grid. ``campaign.json`` (points, done, counts, wall time, the file, the swerve
+an interrupted campaign skips the points already there (by ``point_key``). The points are
+generated lazily, design point by design point (:func:`design_groups`), and at most
+:data:`IN_FLIGHT_PER_WORKER` chunks per worker are queued at a time: memory holds those chunks
+and 8 bytes per point already done (:func:`done_keys`), never the grid. ``campaign.json`` (points, done, counts, wall time, the file, the swerve
 version) and ``campaign.html`` (counts, an outcome map over the first two varied axes) are
 written at the end. The rows carry the axes' values, ``swerve sweep``'s row columns (its
 ``impact_speed_mps`` is a Brake verdict's *predicted* impact speed) and ``contact_speed_mps``,
@@ -370,17 +372,34 @@ def _freeze_once() -> None:
 
 
 # ---------------------------------------------------------------------------------- storage
-def done_keys(out: Path) -> set[str]:
-    """The ``point_key`` of every row already in ``out/rows``."""
-    rows = out / "rows"
-    if not rows.is_dir():
-        return set()
-    import pyarrow.parquet as pq
+def done_keys(out: Path):
+    """The ``point_key`` of every row already in ``out/rows``, as a sorted array of 64-bit
+    ints (:func:`key_int`): 8 bytes per done point, read one part file at a time."""
+    import numpy as np
 
-    keys: set[str] = set()
-    for f in sorted(rows.glob("part-*.parquet")):
-        keys.update(pq.read_table(f, columns=["point_key"]).column(0).to_pylist())
-    return keys
+    rows = out / "rows"
+    parts = [np.zeros(0, dtype=np.uint64)]
+    if rows.is_dir():
+        import pyarrow.parquet as pq
+
+        for f in sorted(rows.glob("part-*.parquet")):
+            keys = pq.read_table(f, columns=["point_key"]).column(0).to_pylist()
+            parts.append(np.array([key_int(k) for k in keys], dtype=np.uint64))
+    return np.unique(np.concatenate(parts))
+
+
+def key_int(key: str) -> int:
+    """A ``point_key`` (16 hex digits) as the int it spells."""
+    return int(key, 16)
+
+
+def is_done(done, point: dict) -> bool:
+    """Whether ``point`` is in ``done`` (:func:`done_keys`)."""
+    import numpy as np
+
+    k = np.uint64(key_int(point_key(point)))
+    i = int(np.searchsorted(done, k))
+    return i < done.shape[0] and done[i] == k
 
 
 def _columns(camp: Campaign) -> list[str]:
@@ -467,12 +486,41 @@ def _client(workers: int, scheduler: str | None):
             cluster.close()
 
 
-def _by_design(source: str, points) -> dict[tuple, list[dict]]:
-    """The points grouped by their design point (one design each)."""
-    groups: dict[tuple, list[dict]] = {}
-    for p in points:
-        groups.setdefault(_design_key(source, p), []).append(p)
-    return groups
+def design_groups(camp: Campaign):
+    """``(design key, points)`` of every design point, its points generated lazily: the
+    design's axes (speed, and the friction designed for: ``design_mu``, else ``mu``) outermost,
+    so that a grid of any size is never held."""
+    names = list(camp.axes)
+    outer = [n for n in ("speed_kmh", "design_mu" if "design_mu" in names else "mu")
+             if n in names]
+    inner = [n for n in names if n not in outer]
+
+    def group(fixed: dict):
+        for vals in itertools.product(*(camp.axes[n] for n in inner)):
+            p = {**fixed, **dict(zip(inner, vals, strict=True))}
+            yield {n: p[n] for n in names}
+
+    for vals in itertools.product(*(camp.axes[n] for n in outer)):
+        fixed = dict(zip(outer, vals, strict=True))
+        yield _design_key(camp.scenario, fixed), group(fixed)
+
+
+def _todo_chunks(camp: Campaign, done):
+    """``(design key, chunk)`` of the points not in ``done``, lazily, chunk by chunk."""
+    for key, pts in design_groups(camp):
+        chunk: list[dict] = []
+        for p in pts:
+            if not is_done(done, p):
+                chunk.append(p)
+                if len(chunk) == camp.chunk_size:
+                    yield key, chunk
+                    chunk = []
+        if chunk:
+            yield key, chunk
+
+
+IN_FLIGHT_PER_WORKER = 3
+"""Chunks queued per worker at a time: the cluster stays busy, the queue stays bounded."""
 
 
 def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str | None = None,
@@ -488,35 +536,76 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
     (out / "campaign.toml").write_text(camp.text, encoding="utf-8")
     done = done_keys(out)
     columns = _columns(camp)
-    todo = [p for p in camp.points() if point_key(p) not in done]
     total = camp.n_points
-    n_done = total - len(todo)
+    # the campaign's points already done (the folder may hold another campaign's rows too)
+    n_done = sum(1 for _, pts in design_groups(camp) for p in pts if is_done(done, p))
     t0 = time.perf_counter()
     if progress is not None:
         progress(n_done, total)
-    if todo:
+    if n_done < total:
         with _client(workers, scheduler) as client:
-            futures = []
-            for key, pts in _by_design(camp.scenario, todo).items():
-                design = client.submit(design_for, camp.scenario, key, pure=True)
-                for i in range(0, len(pts), camp.chunk_size):
-                    futures.append(client.submit(run_chunk, camp.scenario,
-                                                 pts[i:i + camp.chunk_size], design,
-                                                 camp.plant, oracles, camp.planner_impl,
-                                                 pure=False))
-            for fut in as_completed(futures):
-                rows = fut.result()
-                append_rows(out, rows, columns)
-                n_done += len(rows)
-                if progress is not None:
-                    progress(n_done, total)
-                fut.release()
+            n_done = _stream(client, camp, out, done, columns, oracles, n_done, total,
+                             progress, as_completed)
     stats = campaign_stats(out, camp)
     counts = {k: stats.counts.get(k, 0) for k in OUTCOMES}
     res = {"points": total, "done": stats.done, "counts": counts,
            "wall_time_s": time.perf_counter() - t0}
     _write_summary(camp, out, res, stats, workers if scheduler is None else None, scheduler)
     return res
+
+
+def _stream(client, camp: Campaign, out: Path, done, columns, oracles, n_done: int,
+            total: int, progress, as_completed) -> int:
+    """Keep a bounded queue of chunks on the cluster, appending each finished chunk's rows;
+    a design is submitted with its first chunk and released after its last. Returns the
+    points done."""
+    n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+    slots = IN_FLIGHT_PER_WORKER * n_workers
+    chunks = _todo_chunks(camp, done)
+    designs: dict[tuple, list] = {}  # key -> [design future, chunks outstanding]
+    of_chunk: dict[str, tuple] = {}  # chunk future key -> design key
+    queue = as_completed()
+    current = [None]  # the design key whose chunks are being submitted
+
+    def submit() -> bool:
+        nxt = next(chunks, None)
+        if nxt is None:
+            current[0] = None
+            _release_idle(designs, current[0])
+            return False
+        key, pts = nxt
+        if key != current[0]:
+            current[0] = key
+            _release_idle(designs, key)
+        if key not in designs:
+            designs[key] = [client.submit(design_for, camp.scenario, key, pure=True), 0]
+        designs[key][1] += 1
+        fut = client.submit(run_chunk, camp.scenario, pts, designs[key][0], camp.plant,
+                            oracles, camp.planner_impl, pure=False)
+        of_chunk[fut.key] = key
+        queue.add(fut)
+        return True
+
+    for _ in range(slots):
+        if not submit():
+            break
+    for fut in queue:
+        rows = fut.result()
+        append_rows(out, rows, columns)
+        n_done += len(rows)
+        if progress is not None:
+            progress(n_done, total)
+        designs[of_chunk.pop(fut.key)][1] -= 1
+        fut.release()
+        submit()
+        _release_idle(designs, current[0])
+    return n_done
+
+
+def _release_idle(designs: dict, current) -> None:
+    """Drop the designs no queued chunk needs and no later chunk will (all but ``current``)."""
+    for k in [k for k, (_, n) in designs.items() if n == 0 and k != current]:
+        designs.pop(k)[0].release()
 
 
 def campaign_stats(out: Path, camp: Campaign):
@@ -570,46 +659,5 @@ def _write_summary(camp: Campaign, out: Path, res: dict, stats, workers, schedul
     write_campaign_html(info, figs, out / "campaign.html")
 
 
-__all__ = ["AXES", "Campaign", "append_rows", "done_keys", "load_campaign", "point_key",
-           "read_rows", "run_campaign", "run_point"]
-
-
-# ---------------------------------------------------------------------------------- bench
-BENCH_AXES = {"speed_kmh": tuple(float(v) for v in range(50, 131, 10)),
-              "gap_m": tuple(float(g) for g in range(10, 81, 5)),
-              "mu": (0.5, 0.7, 0.9)}
-"""``swerve bench campaign``'s fixed campaign: paper-scenario-1 on the single-track plant over
-9 speeds x 15 gaps x 3 frictions = 405 points (27 design points)."""
-
-
-def bench_campaign(workers: int = 1, *, limit: int | None = None,
-                   scheduler: str | None = None) -> dict:
-    """Closed-loop points per second of wall time on a Dask cluster of ``workers`` processes:
-    the designs are computed first and timed apart (``design_s_total``: the wall time of that
-    phase), the cluster's start-up is excluded; ``limit`` runs only the first points (tests)."""
-    from dask.distributed import wait
-
-    camp = Campaign(scenario="paper-scenario-1", plant="single-track", axes=BENCH_AXES,
-                    chunk_size=DEFAULT_CHUNK, name="bench")
-    pts = list(camp.points())[:limit]
-    with _client(workers, scheduler) as client:
-        client.wait_for_workers(workers)
-        groups = _by_design(camp.scenario, pts)
-        # warm every worker (imports, numba caches) on one throw-away point
-        warm = client.submit(design_for, camp.scenario, next(iter(groups)), pure=False)
-        wait([client.submit(run_point, camp.scenario, pts[0], warm, "single-track", False,
-                            pure=False, workers=[w]) for w in client.scheduler_info()["workers"]])
-        t0 = time.perf_counter()
-        designs = {k: client.submit(design_for, camp.scenario, k, pure=False) for k in groups}
-        wait(list(designs.values()))
-        t_design = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        futs = [client.submit(run_chunk, camp.scenario, ps[i:i + camp.chunk_size], designs[k],
-                              "single-track", False, pure=False)
-                for k, ps in groups.items() for i in range(0, len(ps), camp.chunk_size)]
-        n = sum(len(f.result()) for f in futs)
-        wall = time.perf_counter() - t1
-    rate = n / wall
-    return {"points": n, "workers": workers, "runs_per_s": rate,
-            "runs_per_s_per_worker": rate / workers, "design_s_total": t_design,
-            "designs": len(groups)}
+__all__ = ["AXES", "Campaign", "append_rows", "design_groups", "done_keys", "is_done",
+           "load_campaign", "point_key", "read_rows", "run_campaign", "run_point"]

@@ -46,6 +46,8 @@ def _chk(name: str, value: float, lo=None, hi=None, **kw) -> float:
 
 def road_box(length, width, yaw):
     """(L, W) of the road-aligned box around a footprint of ``length`` x ``width`` at ``yaw``."""
+    if isinstance(yaw, float) and isinstance(length, float) and isinstance(width, float):
+        return _box(length, width, yaw)
     c = np.abs(np.cos(yaw))
     s = np.abs(np.sin(yaw))
     return length * c + width * s, length * s + width * c

@@ -80,7 +80,7 @@ def test_design_groups_stream_every_point_once_one_design_each(design_axis):
     streamed = [(k, p) for k, pts in design_groups(c) for p in pts]
     assert sorted(point_key(p) for _, p in streamed) == sorted(point_key(p) for p in c.points())
     assert len({k for k, _ in streamed}) == 4  # speed x the friction designed for
-    assert all(k == _design_key(c.scenario, p) for k, p in streamed)
+    assert all(k == (c.scenario, _design_key(c.scenario, p)) for k, p in streamed)
     assert all(list(p) == list(axes) for _, p in streamed)  # the axes' order, as points()
     # the points already done are skipped; every chunk is one design's, at most chunk_size
     done = np.unique(np.array([key_int(point_key(p)) for p in list(c.points())[::3]],
@@ -88,7 +88,7 @@ def test_design_groups_stream_every_point_once_one_design_each(design_axis):
     chunks = list(_todo_chunks(c, done))
     left = [p for _, ch in chunks for p in ch]
     assert len(left) == c.n_points - done.shape[0]
-    assert all(len(ch) <= 4 and all(_design_key(c.scenario, p) == k for p in ch)
+    assert all(len(ch) <= 4 and all((c.scenario, _design_key(c.scenario, p)) == k for p in ch)
                for k, ch in chunks)
     assert not {point_key(p) for p in left} & {point_key(p) for p in list(c.points())[::3]}
 

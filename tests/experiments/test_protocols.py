@@ -207,11 +207,36 @@ def test_euroncap_ccfhol_target_shifts_3p5_m_over_the_protocol_length(kmh, shift
     assert t.x_m / (2 * v) == pytest.approx(times[-1], abs=1e-3)
 
 
-def test_euroncap_ccfhol_50_runs_and_is_scored(tmp_path):
-    from swerve.experiments.campaign import load_campaign, read_rows, run_campaign
+def test_euroncap_ccfhol_runs_both_tests_each_on_its_own_target_path(tmp_path):
+    # the single campaign the protocol names: its axis is the scenario, each speed's own base
+    from swerve.experiments.campaign import PROTOCOLS, load_campaign, read_rows, run_campaign
 
-    res = run_campaign(load_campaign("euroncap-ccfhol-50"), tmp_path, workers=1)
-    assert res["points"] == res["done"] == 1
-    (row,) = read_rows(tmp_path)
-    assert row["outcome"] == "avoided" and row["side"] == "right", row
-    assert row["contact_speed_mps"] is None and row["replans"] >= 1
+    camp = load_campaign("euroncap-ccfhol")
+    assert camp.axes == {"scenario": ("euroncap-ccfhol-50-base.toml",
+                                      "euroncap-ccfhol-70-base.toml")}
+    assert camp.source_of({"scenario": "euroncap-ccfhol-70-base.toml"}) == str(
+        PROTOCOLS / "euroncap-ccfhol-70-base.toml")
+    res = run_campaign(camp, tmp_path, workers=1)
+    assert res["points"] == res["done"] == 2
+    rows = {r["scenario"]: r for r in read_rows(tmp_path)}
+    r50, r70 = (rows[f"euroncap-ccfhol-{kmh}-base.toml"] for kmh in (50, 70))
+    assert (r50["speed_kmh"], r70["speed_kmh"]) == (50.0, 70.0)  # each base's own speed
+    # 50 km/h: swerves right of the target cutting into its lane, untouched, re-planning as
+    # the target's path unfolds
+    assert r50["outcome"] == "avoided" and r50["side"] == "right", r50
+    assert r50["contact_speed_mps"] is None and r50["replans"] >= 1
+    assert r70["outcome"] in ("avoided", "braked", "collision") and r70["replans"] >= 1
+    assert (r70["contact_speed_mps"] is None) == (r70["outcome"] != "collision")
+
+
+def test_a_scenario_axis_names_a_bad_scenario(tmp_path):
+    from swerve.errors import ScenarioError
+    from swerve.experiments.campaign import load_campaign
+
+    for axis, word in (('["no-such-scenario"]', "no-such-scenario"), ("[1, 2]", "axes.scenario"),
+                       ('["paper-scenario-1", "paper-scenario-1"]', "axes.scenario")):
+        p = tmp_path / "c.toml"
+        p.write_text(f"[campaign]\n[axes]\nscenario = {axis}\n")
+        with pytest.raises(ScenarioError, match=word):
+            load_campaign(p)
+

@@ -174,7 +174,7 @@ def _default_workers() -> int:
 def campaign(
     campaign_file: Annotated[Path, typer.Argument(help="The campaign TOML: [campaign] scenario "
                                                        "(and plant), [axes]; or a built-in: "
-                                                       "euroncap-aes, euroncap-ccfhol-50|70.")],
+                                                       "euroncap-aes, euroncap-ccfhol(-50|-70).")],
     out: Annotated[Path | None, typer.Option(
         help="Output folder (default out/campaign-NAME): rows/ (Parquet), campaign.json, "
              "campaign.html; a re-run resumes it.")] = None,

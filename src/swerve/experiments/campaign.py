@@ -16,7 +16,9 @@ run judged like ``swerve run`` (without the drivability checker unless ``oracles
     gyro_bias_radps = [0.0, 0.01]
     seed = "0:4:1"
 
-The axes (:data:`AXES`): ``speed_kmh``, ``gap_m`` (the first obstacle's), ``overlap`` (the
+The axes (:data:`AXES`): ``scenario`` (scenario names or paths, relative to the campaign
+file: a campaign over several scenarios; then ``[campaign] scenario`` may be left out),
+``speed_kmh``, ``gap_m`` (the first obstacle's), ``overlap`` (the
 first obstacle's lateral offset from the ego car's centre line as a fraction of the ego car's
 width, > 0 to the left: Euro NCAP's +-50 % is +-0.5; TOML scenarios), ``mu`` (the road's),
 ``design_mu``, ``obstacle_lateral_speed_mps`` and ``detection_delay_s`` (the first
@@ -33,11 +35,12 @@ default, or an existing cluster (``scheduler`` = ``tcp://HOST:PORT``). Points ru
 an interrupted campaign skips the points already there (by ``point_key``). The points are
 generated lazily, design point by design point (:func:`design_groups`), and at most
 :data:`IN_FLIGHT_PER_WORKER` chunks per worker are queued at a time: memory holds those chunks
-and 8 bytes per point already done (:func:`done_keys`), never the grid. ``campaign.json`` (points, done, counts, wall time, the file, the swerve
-version) and ``campaign.html`` (counts, an outcome map over the first two varied axes) are
-written at the end. The rows carry the axes' values, ``swerve sweep``'s row columns (its
-``impact_speed_mps`` is a Brake verdict's *predicted* impact speed) and ``contact_speed_mps``,
-the executed impact: the largest relative speed at a first contact, None without one.
+and 8 bytes per point already done (:func:`done_keys`), never the grid. ``campaign.json``
+(points, done, counts, wall time, the file, the swerve version) and ``campaign.html`` (counts,
+an outcome map over the first two varied axes) are written at the end. The rows carry the
+axes' values, ``swerve sweep``'s row columns (its ``impact_speed_mps`` is a Brake verdict's
+*predicted* impact speed) and ``contact_speed_mps``, the executed impact: the largest relative
+speed at a first contact, None without one.
 
 Built-in campaigns (:data:`BUILTIN_CAMPAIGNS`, the test protocols, each file documenting its
 source and what it simplifies) are files in ``swerve/experiments/protocols/``:
@@ -57,17 +60,17 @@ import time
 import tomllib
 import uuid
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from swerve.errors import ScenarioError, SwerveError
 from swerve.experiments.sweep import OUTCOMES, ROW_KEYS, check_source, parse_values
 from swerve.units import kmh_to_mps, mps_to_kmh
 
-AXES = ("speed_kmh", "gap_m", "overlap", "mu", "design_mu", "obstacle_lateral_speed_mps",
-        "detection_delay_s", "actuator_delay_s", "actuator_hz", "stiffness_scale",
-        "gyro_bias_radps", "position_noise_m", "track_dropout", "track_jitter_m", "seed",
-        "plant")
+AXES = ("scenario", "speed_kmh", "gap_m", "overlap", "mu", "design_mu",
+        "obstacle_lateral_speed_mps", "detection_delay_s", "actuator_delay_s", "actuator_hz",
+        "stiffness_scale", "gyro_bias_radps", "position_noise_m", "track_dropout",
+        "track_jitter_m", "seed", "plant")
 """Campaign axes, in the order points are enumerated."""
 TOML_ONLY = ("overlap", "obstacle_lateral_speed_mps", "detection_delay_s")
 """Axes that change a TOML scenario's first obstacle (a CommonRoad point injects its own)."""
@@ -87,6 +90,12 @@ class Campaign:
     name: str = ""
     text: str = ""
     planner_impl: str = "python"  # every point planned by the numba kernels, or "c"
+    # a ``scenario`` axis: each value as written in the file -> the source it names
+    sources: dict = field(default_factory=dict)
+
+    def source_of(self, point: dict) -> str:
+        """The scenario source of a point: its ``scenario`` axis value's, else the campaign's."""
+        return self.sources.get(point.get("scenario"), self.scenario)
 
     def points(self):
         """Every point (an axis -> value dict), in a fixed order."""
@@ -101,7 +110,8 @@ class Campaign:
 
 PROTOCOLS = Path(__file__).with_name("protocols")
 """Where the built-in campaigns (and their base scenarios) live."""
-BUILTIN_CAMPAIGNS = ("euroncap-aes", "euroncap-ccfhol-50", "euroncap-ccfhol-70")
+BUILTIN_CAMPAIGNS = ("euroncap-aes", "euroncap-ccfhol", "euroncap-ccfhol-50",
+                     "euroncap-ccfhol-70")
 """Built-in campaign names: ``protocols/NAME.toml``."""
 
 
@@ -135,16 +145,17 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
         raise ScenarioError(f"{p}: unknown table(s) {', '.join(sorted(unknown))} (a campaign "
                             f"has [campaign] and [axes])")
     c = d.get("campaign")
-    if not isinstance(c, dict) or "scenario" not in c:
-        raise ScenarioError(f"{p}: [campaign] scenario is required")
+    axes_in = d.get("axes", {})
+    if not isinstance(axes_in, dict):
+        raise ScenarioError(f"{p}: [axes] must be a table")
+    sources = _sources(p, axes_in.get("scenario"))
+    if not isinstance(c, dict) or ("scenario" not in c and not sources):
+        raise ScenarioError(f"{p}: [campaign] scenario (or an axes.scenario) is required")
     bad = set(c) - set(CAMPAIGN_KEYS)
     if bad:
         raise ScenarioError(f"{p}: unknown key campaign.{sorted(bad)[0]} (known: "
                             f"{', '.join(CAMPAIGN_KEYS)})")
-    source = str(c["scenario"])
-    if not Path(source).is_absolute() and (p.parent / source).exists():
-        source = str(p.parent / source)
-    check_source(source)
+    source = _source(p, c["scenario"]) if "scenario" in c else next(iter(sources.values()))
     from swerve.vehicle import PLANTS
 
     plant = c.get("plant")
@@ -161,26 +172,49 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
     if impl not in PLANNER_IMPLS:
         raise ScenarioError(f"{p}: campaign.planner_impl must be one of "
                             f"{', '.join(PLANNER_IMPLS)}, got {impl!r}")
-    axes_in = d.get("axes", {})
-    if not isinstance(axes_in, dict):
-        raise ScenarioError(f"{p}: [axes] must be a table")
     axes = {}
     for k in axes_in:
         if k not in AXES:
             raise ScenarioError(f"{p}: unknown axis axes.{k} (known: {', '.join(AXES)})")
-    is_xml = source.lower().endswith(".xml")
+    is_xml = any(s.lower().endswith(".xml") for s in [source, *sources.values()])
     for k in AXES:  # enumerated in AXES order, whatever the file's
         if k not in axes_in:
             continue
-        axes[k] = _axis(p, k, axes_in[k])
+        axes[k] = tuple(sources) if k == "scenario" else _axis(p, k, axes_in[k])
         if is_xml and k in TOML_ONLY:
             raise ScenarioError(f"{p}: axes.{k} changes a TOML scenario's first obstacle; a "
                                 f"CommonRoad point injects a static one")
     camp = Campaign(scenario=source, plant=plant, axes=axes, chunk_size=chunk,
-                    name=str(c.get("name") or p.stem), text=text, planner_impl=impl)
+                    name=str(c.get("name") or p.stem), text=text, planner_impl=impl,
+                    sources=sources)
     if camp.n_points > MAX_POINTS:
         raise ScenarioError(f"{p}: {camp.n_points} points, more than {MAX_POINTS}")
     return camp
+
+
+def _source(p: Path, raw) -> str:
+    """A scenario source as the campaign file names it: a path relative to the file's folder
+    (if there), a built-in name, a TOML or CommonRoad path; checked."""
+    source = str(raw)
+    if not Path(source).is_absolute() and (p.parent / source).exists():
+        source = str(p.parent / source)
+    try:
+        check_source(source)
+    except ScenarioError as e:
+        raise ScenarioError(f"{p}: {e}") from None
+    return source
+
+
+def _sources(p: Path, raw) -> dict[str, str]:
+    """An ``axes.scenario`` (a name or a list of them): each value -> its source."""
+    if raw is None:
+        return {}
+    vals = [raw] if isinstance(raw, str) else raw
+    if (not isinstance(vals, list) or not vals or any(not isinstance(v, str) for v in vals)
+            or len(set(vals)) != len(vals)):
+        raise ScenarioError(f"{p}: axes.scenario must be distinct scenario names or paths, got "
+                            f"{raw!r}")
+    return {v: _source(p, v) for v in vals}
 
 
 _RANGES = {"speed_kmh": (5.0, 250.0), "gap_m": (0.0, 1000.0), "overlap": (-1.0, 1.0),
@@ -423,7 +457,7 @@ def append_rows(out: Path, rows: list[dict], columns: list[str]) -> Path:
     return d / name
 
 
-_STR = {"outcome", "verdict", "side", "ended_by", "message", "point_key", "plant"}
+_STR = {"outcome", "verdict", "side", "ended_by", "message", "point_key", "plant", "scenario"}
 _INT = {"replans", "obstacles_not_passed", "seed"}
 _BOOL = {"oracles_agree"}
 
@@ -487,11 +521,11 @@ def _client(workers: int, scheduler: str | None):
 
 
 def design_groups(camp: Campaign):
-    """``(design key, points)`` of every design point, its points generated lazily: the
-    design's axes (speed, and the friction designed for: ``design_mu``, else ``mu``) outermost,
-    so that a grid of any size is never held."""
+    """``((source, design key), points)`` of every design point, its points generated lazily:
+    the design's axes (the scenario, the speed, and the friction designed for: ``design_mu``,
+    else ``mu``) outermost, so that a grid of any size is never held."""
     names = list(camp.axes)
-    outer = [n for n in ("speed_kmh", "design_mu" if "design_mu" in names else "mu")
+    outer = [n for n in ("scenario", "speed_kmh", "design_mu" if "design_mu" in names else "mu")
              if n in names]
     inner = [n for n in names if n not in outer]
 
@@ -502,7 +536,8 @@ def design_groups(camp: Campaign):
 
     for vals in itertools.product(*(camp.axes[n] for n in outer)):
         fixed = dict(zip(outer, vals, strict=True))
-        yield _design_key(camp.scenario, fixed), group(fixed)
+        src = camp.source_of(fixed)
+        yield (src, _design_key(src, fixed)), group(fixed)
 
 
 def _todo_chunks(camp: Campaign, done):
@@ -578,9 +613,9 @@ def _stream(client, camp: Campaign, out: Path, done, columns, oracles, n_done: i
             current[0] = key
             _release_idle(designs, key)
         if key not in designs:
-            designs[key] = [client.submit(design_for, camp.scenario, key, pure=True), 0]
+            designs[key] = [client.submit(design_for, *key, pure=True), 0]
         designs[key][1] += 1
-        fut = client.submit(run_chunk, camp.scenario, pts, designs[key][0], camp.plant,
+        fut = client.submit(run_chunk, key[0], pts, designs[key][0], camp.plant,
                             oracles, camp.planner_impl, pure=False)
         of_chunk[fut.key] = key
         queue.add(fut)

@@ -87,7 +87,11 @@ def test_validate_iso3888_2_reports_the_highest_speed_passed(tmp_path):
     assert [rows[s]["passed"] for s in (50, 60, 65)] == [True, True, False]
     assert all(r["maneuver"] == "iso3888-2" for r in rows.values())
     assert doc["highest_passed_kmh"] == {"iso3888-2": {"lqr-preview": 60}}
-    assert "iso3888-2: highest speed passed" in (tmp_path / "validation.md").read_text()
+    md = (tmp_path / "validation.md").read_text()
+    assert "iso3888-2: highest speed passed" in md
+    assert "| lqr-preview (swerve run's default) | 60 |" in md
+    assert (tmp_path / "iso3888_2_speed.png").stat().st_size > 10_000  # the course's figure
+    assert "ISO 3888-2: highest speed passed" in (tmp_path / "validation.html").read_text()
 
 
 def test_highest_passed_is_per_course_and_controller():

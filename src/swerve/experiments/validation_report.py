@@ -33,10 +33,6 @@ def write_validation(controllers, maneuvers, speeds, plant: str, out: str | Path
     doc = {"plant": plant, "results": dicts, "highest_passed_kmh": best}
     (out / "validation.json").write_text(json.dumps(doc, indent=1, allow_nan=False))
     md = f"# swerve validate ({plant} plant)\n" + markdown_table(dicts)
-    if "iso3888-2" in best:
-        md += ("\n### iso3888-2: highest speed passed [km/h]\n\n| controller | highest pass |\n"
-               "|---|---|\n" + "".join(f"| {c} | {'none' if v is None else v} |\n"
-                                       for c, v in best["iso3888-2"].items()))
     (out / "validation.md").write_text(md)
     figs = []
     if any(d["maneuver"] == "wide-bend" for d in dicts):
@@ -54,9 +50,10 @@ def write_validation(controllers, maneuvers, speeds, plant: str, out: str | Path
             figs.append((plot_histories(res, out / name, f"{man} at {sp:g} km/h "
                                                          f"(cf. paper {fig})"),
                          f"{man} time histories at {sp:g} km/h"))
-    if any(d["maneuver"] == "iso3888-1" for d in dicts):
-        figs.append((plot_iso_speeds(dicts, out / "iso3888_speed.png"),
-                     "ISO 3888-1: highest speed passed"))
+    for course, png in (("iso3888-1", "iso3888_speed.png"), ("iso3888-2", "iso3888_2_speed.png")):
+        if any(d["maneuver"] == course for d in dicts):
+            figs.append((plot_iso_speeds(dicts, out / png, course),
+                         f"{course.upper().replace('ISO', 'ISO ')}: highest speed passed"))
     import html as _html
 
     write_report(out / "validation.html", f"swerve validate ({plant})", None,

@@ -66,21 +66,39 @@ def plot_histories(results: dict, out_png: Path, title: str) -> Path:
     return out_png
 
 
-def plot_iso_speeds(rows, out_png: Path) -> Path:
-    """Highest ISO 3888-1 speed passed per controller."""
-    ctrls = list(dict.fromkeys(r["controller"] for r in rows))
-    best = []
-    for c in ctrls:
-        ok = [r["speed_kmh"] for r in rows if r["controller"] == c
-              and r["maneuver"] == "iso3888-1" and r["passed"]]
-        best.append(max(ok) if ok else 0.0)
+ISO_TITLES = {
+    "iso3888-1": "ISO 3888-1 double lane change on two eq. (15) lane changes at T_min",
+    "iso3888-2": "ISO 3888-2 obstacle avoidance on two eq. (15) lane changes at T_min",
+}
+"""Each ISO course's figure title: what the car is asked to drive."""
+
+
+def highest_pass(rows, course: str, controller: str):
+    """The highest entry speed [km/h] at which ``controller`` passed ``course``, or None."""
+    ok = [r["speed_kmh"] for r in rows if r["controller"] == controller
+          and r["maneuver"] == course and r["passed"]]
+    return max(ok) if ok else None
+
+
+def plot_iso_speeds(rows, out_png: Path, course: str = "iso3888-1") -> Path:
+    """Highest entry speed passed per controller on an ISO course, and every speed tried
+    (a pass: dot, a touched cone or a plant error: cross)."""
+    ctrls = list(dict.fromkeys(r["controller"] for r in rows if r["maneuver"] == course))
+    best = [highest_pass(rows, course, c) or 0.0 for c in ctrls]
     fig, ax = plt.subplots(figsize=(8, 4.2), constrained_layout=True)
-    bars = ax.bar(ctrls, best, color=[f"C{i}" for i in range(len(ctrls))])
-    for b, v in zip(bars, best, strict=True):
-        ax.text(b.get_x() + b.get_width() / 2, v + 1, f"{v:g}" if v else "none", ha="center",
-                fontsize=9)
-    ax.set_ylabel("highest speed passed [km/h]")
-    ax.set_title("ISO 3888-1 double lane change on two eq. (15) lane changes at T_min")
+    bars = ax.bar(ctrls, best, color=[f"C{i}" for i in range(len(ctrls))], alpha=0.6)
+    for i, (b, v) in enumerate(zip(bars, best, strict=True)):
+        ax.text(b.get_x() + 0.7 * b.get_width(), v + 1, f"highest {v:g}" if v else "none",
+                ha="center", fontsize=9)
+        tried = [r for r in rows if r["controller"] == ctrls[i] and r["maneuver"] == course]
+        for ok, mk, col in ((True, "o", "k"), (False, "x", "C3")):
+            sp = [r["speed_kmh"] for r in tried if bool(r["passed"]) == ok]
+            ax.plot([i] * len(sp), sp, mk, color=col, ms=4, ls="none",
+                    label=("passed" if ok else "failed") if i == 0 else None)
+    ax.set_ylabel("entry speed [km/h]")
+    ax.set_xlabel("controller")
+    ax.set_title(ISO_TITLES[course])
+    ax.legend(fontsize=8, loc="lower right")
     ax.grid(True, axis="y", alpha=0.3)
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
@@ -107,12 +125,13 @@ def markdown_table(rows) -> str:
                 ok = r and r[0]["max_error_m"] is not None
                 cells.append(f"{100 * r[0]['max_error_m']:.1f}" if ok else "-")
             lines.append(f"| {label[c]} | " + " | ".join(cells) + " |")
-    iso = [r for r in rows if r["maneuver"] == "iso3888-1"]
-    if iso:
-        lines.append("\n### iso3888-1: highest speed passed [km/h]\n")
+    for course in ISO_TITLES:
+        if not any(r["maneuver"] == course for r in rows):
+            continue
+        lines.append(f"\n### {course}: highest speed passed [km/h]\n")
         lines.append("| controller | highest pass |")
         lines.append("|---|---|")
         for c in ctrls:
-            ok = [r["speed_kmh"] for r in iso if r["controller"] == c and r["passed"]]
-            lines.append(f"| {label[c]} | {max(ok) if ok else 'none'} |")
+            v = highest_pass(rows, course, c)
+            lines.append(f"| {label[c]} | {'none' if v is None else f'{v:g}'} |")
     return "\n".join(lines) + "\n"

@@ -100,7 +100,7 @@ static double cube(double x)
 
 /* seg_integrals: (int r, double int r) over [0, tau] for r = a sin(w t) + b cos(w t) + c
  * (docs/paper.md: the closed form of eq. 16). */
-static void seg_integrals(double a, double b, double c, double w, double tau, double *i1,
+static inline void seg_integrals(double a, double b, double c, double w, double tau, double *i1,
                           double *i2)
 {
     double s, co, iw;
@@ -117,7 +117,7 @@ static void seg_integrals(double a, double b, double c, double w, double tau, do
 }
 
 /* seg_r: relative curvature of a segment at tau (the sinusoidal curvature of eq. 15). */
-static double seg_r(double a, double b, double c, double w, double tau)
+static inline double seg_r(double a, double b, double c, double w, double tau)
 {
     if (w == 0.0) {
         return c;
@@ -126,7 +126,7 @@ static double seg_r(double a, double b, double c, double w, double tau)
 }
 
 /* locate: index of the segment holding t (the first one for t < 0, the tail past the end). */
-static int locate(const double *segs, int n, double t)
+static inline int locate(const double *segs, int n, double t)
 {
     int k;
     for (k = 0; k < n - 1; k++) {
@@ -138,7 +138,7 @@ static int locate(const double *segs, int n, double t)
 }
 
 /* state_at: (y, psi, r) of a path at time t, closed form (eq. 16, small angle). */
-static void state_at(const double *segs, int n, double v, double t, double *y, double *psi,
+static inline void state_at(const double *segs, int n, double v, double t, double *y, double *psi,
                      double *r)
 {
     int k = locate(segs, n, t);
@@ -158,7 +158,7 @@ static void state_at(const double *segs, int n, double v, double t, double *y, d
 /* end_state: (y, psi) at the end of the eq. (15) manoeuvre, first quarter rho0 -> rho1
  * (relative): the closed form of its six segments (docs/paper.md; T5 carries -rho2, misprint
  * 1). */
-static void end_state(double y0, double psi0, double r0, double v, double T, double r1,
+static inline void end_state(double y0, double psi0, double r0, double v, double T, double r1,
                       double r2, double T12, double T22, double *y_end, double *psi_end)
 {
     double q = 0.25 * T;
@@ -190,7 +190,7 @@ static void end_state(double y0, double psi0, double r0, double v, double T, dou
 }
 
 /* _put: write row k of a segment table. */
-static void put_row(double *segs, int k, double t, double d, double a, double b, double c,
+static inline void put_row(double *segs, int k, double t, double d, double a, double b, double c,
                     double w, double psi, double y)
 {
     SG(segs, k, C_T) = t;
@@ -538,7 +538,7 @@ static int r_zeros(double a, double b, double c, double w, double lo, double d, 
 }
 
 /* _psi_seg: psi at tau into segment k (eq. 16). */
-static double psi_seg(const double *segs, int k, double v, double tau)
+static inline double psi_seg(const double *segs, int k, double v, double tau)
 {
     double i1, i2;
     seg_integrals(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C), SG(segs, k, C_W), tau,
@@ -547,7 +547,7 @@ static double psi_seg(const double *segs, int k, double v, double tau)
 }
 
 /* _y_seg: y at tau into segment k (eq. 16, small angle). */
-static double y_seg(const double *segs, int k, double v, double tau)
+static inline double y_seg(const double *segs, int k, double v, double tau)
 {
     double i1, i2;
     seg_integrals(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C), SG(segs, k, C_W), tau,
@@ -1190,6 +1190,11 @@ static double man_rho_rate(const double *segs, int k0, int nr)
  * rate limit, the S_RATE bound of Algorithm 1's candidates). */
 static bool steerable(const double *segs, int n_pre, int nr, int cs, double rate_max)
 {
+    /* rate_max = inf (no limit): man_rho_rate is a max from 0.0 that ignores NaN (fmax_py), so
+     * never NaN and always <= inf: the test is true without computing it */
+    if (rate_max == SW_INF) {
+        return cs != 0;
+    }
     return cs != 0 && man_rho_rate(segs, n_pre, nr) <= rate_max * (1.0 + 1e-9);
 }
 

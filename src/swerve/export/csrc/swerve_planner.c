@@ -1017,13 +1017,66 @@ static bool rect_hits_poly(double cx, double cy, double ux, double uy, double hl
 
 /* ================================================================== clearance.py */
 
+/* t_mono (see man_t_mono), computed only when a comparison needs it: either its value (known),
+ * or the bracket [lo, hi] = [t_k + a_, t_k + d] of the Newton search psi_zero(segs, k, v, a_, d,
+ * pa) that gives it as t_k + psi_zero(...). psi_zero returns a point of [a_, d] (it only ever
+ * moves inside the shrinking bracket), and rounding is monotone, so lo <= t_mono <= hi in
+ * floating point: t >= t_mono is decided by the bracket unless lo <= t < hi. */
+typedef struct {
+    double val;          /* t_mono, if known */
+    double lo, hi;       /* the bracket, if not */
+    const double *segs;  /* the Newton search's arguments */
+    double v, a_, d, pa;
+    int k;
+    bool known;
+} sw_tmono;
+
+/* A known t_mono (no search). */
+static sw_tmono tmono_known(double val)
+{
+    sw_tmono tm;
+    tm.val = val;
+    tm.lo = val;
+    tm.hi = val;
+    tm.segs = NULL;
+    tm.v = tm.a_ = tm.d = tm.pa = 0.0;
+    tm.k = 0;
+    tm.known = true;
+    return tm;
+}
+
+/* t_mono's value (eq. 16's upward zero of psi, man_t_mono): the Newton search on first use. */
+static double tmono_value(sw_tmono *tm)
+{
+    if (!tm->known) {
+        tm->val = SG(tm->segs, tm->k, C_T) + psi_zero(tm->segs, tm->k, tm->v, tm->a_, tm->d,
+                                                      tm->pa);
+        tm->known = true;
+    }
+    return tm->val;
+}
+
+/* t >= t_mono (y nondecreasing from t on, eq. 16), from the bracket where it decides. */
+static bool tmono_before(sw_tmono *tm, double t)
+{
+    if (!tm->known && tm->lo <= tm->hi) {
+        if (t < tm->lo) {
+            return false;
+        }
+        if (t >= tm->hi) {
+            return true;
+        }
+    }
+    return t >= tmono_value(tm);
+}
+
 /* _band: (min y, max y, max |psi|) over [t1, t2] (eq. 16): end values where y is monotone
  * (t >= t_mono), with the heading bound over [t1, t2] itself; else the exact envelope. */
-static void band(const double *segs, int n, double v, double t1, double t2, double t_mono,
+static void band(const double *segs, int n, double v, double t1, double t2, sw_tmono *t_mono,
                  double pm_loc, double *ymn, double *ymx, double *pm)
 {
     double y1, y2, p_, r_, pmin, pmax;
-    if (t1 >= t_mono) {
+    if (tmono_before(t_mono, t1)) {
         state_at(segs, n, v, t1, &y1, &p_, &r_);
         state_at(segs, n, v, t2, &y2, &p_, &r_);
         psi_minmax(segs, n, v, t1, t2, &pmin, &pmax);
@@ -1064,7 +1117,8 @@ static void man_r_ends(const double *segs, int k0, double *rend)
  * band of the footprint over it and halved until the widening is below tol, where a touch is a
  * collision. t_mono: y nondecreasing from then on; psi_pk: max |psi|; rend: r_ends. */
 static bool path_clear_w(const double *segs, int n, double v, double L_e, double W_e,
-                         double tol, const double *P, const double *meta, int K, double t_mono,
+                         double tol, const double *P, const double *meta, int K,
+                         sw_tmono *t_mono,
                          double psi_pk, const double *rend, double *stack,
                          swerve_planner_counts *cn)
 {
@@ -1232,20 +1286,22 @@ static bool in_road(const double *segs, int nr, double v, double t0, double y_lo
 
 /* man_t_mono: time from which psi >= 0 for good (y nondecreasing) on an eq. (15) manoeuvre
  * with rho1, rho2 >= 0, or inf: psi falls (if rho0 < 0) then rises through T1..T3 and falls to
- * exactly 0 over T4..T6, so it has at most one upward zero, found in its segment (Newton). */
-static double man_t_mono(const double *segs, int k0, double v, double pre_pmin, double t_pmin)
+ * exactly 0 over T4..T6, so it has at most one upward zero, found in its segment (Newton, left
+ * to the first comparison that needs it: sw_tmono). pmin: man_psi's minimum of psi. */
+static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin,
+                           double t_pmin, double pmin)
 {
-    double pmin, pmax, d, a_, a, c, pa, pb;
+    double d, a_, a, c, pa, pb;
+    sw_tmono tm;
     int k;
     if (SG(segs, k0 + 1, C_C) < 0.0 || SG(segs, k0 + 4, C_C) > 0.0) {
-        return SW_INF;
+        return tmono_known(SW_INF);
     }
     if (SG(segs, k0 + 3, C_PSI) < 0.0) { /* the heading peak (end of T3) is negative */
-        return SW_INF;
+        return tmono_known(SW_INF);
     }
-    man_psi(segs, k0, v, &pmin, &pmax);
     if (pmin >= -1e-15) {
-        return pre_pmin >= -1e-15 ? 0.0 : t_pmin;
+        return tmono_known(pre_pmin >= -1e-15 ? 0.0 : t_pmin);
     }
     for (k = k0 + 2; k > k0 - 1; k--) { /* T3, T2, T1: the last segment starting below zero */
         if (SG(segs, k, C_PSI) < 0.0 || k == k0) {
@@ -1261,27 +1317,39 @@ static double man_t_mono(const double *segs, int k0, double v, double pre_pmin, 
             pa = psi_seg(segs, k, v, a_);
             pb = psi_seg(segs, k, v, d);
             if (pb <= 0.0) {
-                return SG(segs, k, C_T) + d;
+                return tmono_known(SG(segs, k, C_T) + d);
             }
             if (pa >= 0.0) {
-                return SG(segs, k, C_T) + a_;
+                return tmono_known(SG(segs, k, C_T) + a_);
             }
-            return SG(segs, k, C_T) + psi_zero(segs, k, v, a_, d, pa);
+            /* t_k + psi_zero(segs, k, v, a_, d, pa), on first use (tmono_value) */
+            tm.val = SW_NAN;
+            tm.lo = SG(segs, k, C_T) + a_;
+            tm.hi = SG(segs, k, C_T) + d;
+            tm.segs = segs;
+            tm.v = v;
+            tm.a_ = a_;
+            tm.d = d;
+            tm.pa = pa;
+            tm.k = k;
+            tm.known = false;
+            return tm;
         }
     }
-    return SW_INF;
+    return tmono_known(SW_INF);
 }
 
 /* _judge: (inside the road, max |psi|, t_mono) of a candidate (Algorithm 1's road check),
- * mostly from its row table. */
+ * mostly from its row table; t_mono's Newton search is left to its first use (sw_tmono). */
 static bool judge(const double *segs, int nr, int n_pre, const double *sp, double *pk_o,
-                  double *t_mono_o)
+                  sw_tmono *t_mono_o)
 {
     double v = sp[S_V], t0 = sp[S_T0], pre_pmin = sp[S_PREPMIN], pre_pmax = sp[S_PREPMAX];
-    double pmin, pmax, t_mono, y_a, y_b, lo, hi, p_, r_;
+    double pmin, pmax, y_a, y_b, lo, hi, p_, r_;
+    sw_tmono t_mono;
     bool ok;
     man_psi(segs, n_pre, v, &pmin, &pmax);
-    t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0);
+    t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0, pmin);
     y_a = SG(segs, n_pre, C_Y);
     y_b = SG(segs, n_pre + 6, C_Y);
     if (pmin >= -1e-15) { /* y nondecreasing after t0 */
@@ -1290,9 +1358,9 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
     } else if (pmax <= 1e-15) {
         lo = y_b;
         hi = y_a;
-    } else if (SG(segs, n_pre, C_PSI) <= 0.0 && t_mono < SW_INF) {
+    } else if (SG(segs, n_pre, C_PSI) <= 0.0 && tmono_value(&t_mono) < SW_INF) {
         /* psi <= 0 until its one upward zero, >= 0 after it: y falls, then rises to y_lim */
-        state_at(segs, nr, v, t_mono, &lo, &p_, &r_);
+        state_at(segs, nr, v, t_mono.val, &lo, &p_, &r_);
         hi = fmax_py(y_a, y_b);
     } else {
         y_range(segs, nr, v, t0, &lo, &hi);
@@ -1307,7 +1375,7 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
  * first): Algorithm 1's collision check (eq. 14). */
 static bool clear_(const double *segs, int nr, int n_pre, int K, const double *sp,
                    swerve_planner_work *wk, const double *P, const double *meta, double pk,
-                   double t_mono)
+                   sw_tmono *t_mono)
 {
     man_r_ends(segs, n_pre, wk->rend);
     return path_clear_w(segs, nr, sp[S_V], sp[S_LE], sp[S_WE], sp[S_TOL], P, meta, K, t_mono,
@@ -1333,7 +1401,8 @@ static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, cons
                     swerve_planner_work *wk, double T, double y_lim)
 {
     double *segs = wk->segs;
-    double m[4], pk, t_mono;
+    double m[4], pk;
+    sw_tmono t_mono;
     const double *P, *meta;
     int cs, nr;
     bool ok;
@@ -1352,7 +1421,7 @@ static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, cons
         P = wk->Pt;
         meta = wk->mt;
     }
-    return clear_(segs, nr, n_pre, K, sp, wk, P, meta, pk, t_mono);
+    return clear_(segs, nr, n_pre, K, sp, wk, P, meta, pk, &t_mono);
 }
 
 /* quickest_steerable: shortest period T >= T_min (to 1 ms) whose eq. (15) manoeuvre to y_lim
@@ -1427,7 +1496,8 @@ static bool extreme(const double *pre, int n_pre, const double *obs, int K, doub
 {
     double T_min = sp[S_TMIN];
     double y_road = sp[S_YROAD];
-    double m[4], psi_cap, t_mono;
+    double m[4], psi_cap;
+    sw_tmono t_mono;
     int cs, nr;
     bool ok0;
     if (sp[S_RATE] < SW_INF) {
@@ -1458,7 +1528,7 @@ static bool extreme(const double *pre, int n_pre, const double *obs, int K, doub
     out[SWERVE_O_XPSI] = psi_cap;
     sp[S_PSICAP] = psi_cap;
     polygons(obs, K, sp, psi_cap, wk->P, wk->meta, &wk->counts);
-    ok0 = ok0 && clear_(wk->segs, nr, n_pre, K, sp, wk, wk->P, wk->meta, psi_cap, t_mono);
+    ok0 = ok0 && clear_(wk->segs, nr, n_pre, K, sp, wk, wk->P, wk->meta, psi_cap, &t_mono);
     out[SWERVE_O_XCLEAR] = ok0 ? 1.0 : 0.0;
     return ok0;
 }
@@ -1518,7 +1588,8 @@ static int search_(const double *pre, int n_pre, const double *obs, int K, const
 static void algorithm1(const double *pre, int n_pre, const double *obs, int K, double *sp,
                        int n_max, int search, swerve_planner_work *wk, double *out)
 {
-    double T_min, Tb, yb, m[4], pk, t_mono;
+    double T_min, Tb, yb, m[4], pk;
+    sw_tmono t_mono;
     int i, kk, nseq, best, n_it, cs, nr;
     bool ok0;
     for (i = 0; i < SIDE_OUT; i++) {
@@ -2108,12 +2179,13 @@ static bool clear_at(const double *segs, int n, const double *fp, double *row, d
                      swerve_planner_work *wk)
 {
     double v = fp[0], L_e = fp[1], W_e = fp[2], ys = fp[3], tol = fp[4], e = fp[5];
-    double t_mono = fp[6], pk = fp[7];
+    double pk = fp[7];
+    sw_tmono t_mono = tmono_known(fp[6]);
     row[0] = gap;
     wk->counts.polygons += 1;
     build_poly(row, ys, v, L_e, e, T_CAP, wk->P, wk->meta, 0);
     r_ends(segs, n, wk->rend);
-    return path_clear_w(segs, n, v, L_e, W_e, tol, wk->P, wk->meta, 1, t_mono, pk, wk->rend,
+    return path_clear_w(segs, n, v, L_e, W_e, tol, wk->P, wk->meta, 1, &t_mono, pk, wk->rend,
                         wk->stack, &wk->counts);
 }
 

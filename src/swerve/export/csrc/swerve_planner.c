@@ -100,20 +100,47 @@ static double cube(double x)
 
 /* seg_integrals: (int r, double int r) over [0, tau] for r = a sin(w t) + b cos(w t) + c
  * (docs/paper.md: the closed form of eq. 16). */
+static inline void seg_integrals_sc(double a, double b, double c, double w, double tau,
+                                    double s, double co, double *i1, double *i2);
+
 static inline void seg_integrals(double a, double b, double c, double w, double tau, double *i1,
                           double *i2)
 {
-    double s, co, iw;
     if (w == 0.0) {
         *i1 = c * tau;
         *i2 = 0.5 * c * tau * tau;
         return;
     }
-    s = sin(w * tau);
-    co = cos(w * tau);
-    iw = 1.0 / w;
+    seg_integrals_sc(a, b, c, w, tau, sin(w * tau), cos(w * tau), i1, i2);
+}
+
+/* seg_integrals_sc: seg_integrals of a sinusoid row (w != 0) given s = sin(w tau), co =
+ * cos(w tau), so that a caller that also needs r at tau (eq. 15) computes them once. */
+static inline void seg_integrals_sc(double a, double b, double c, double w, double tau,
+                                    double s, double co, double *i1, double *i2)
+{
+    double iw = 1.0 / w;
     *i1 = (a * (1.0 - co) + b * s) * iw + c * tau;
     *i2 = a * (tau - s * iw) * iw + b * (1.0 - co) * iw * iw + 0.5 * c * tau * tau;
+}
+
+/* seg_psi_r: (psi, r) at tau into a row (psi_k its start heading; eq. 15-16) with one sin and
+ * one cos: the values psi_seg and seg_r give. */
+static inline void seg_psi_r(double a, double b, double c, double w, double psi_k, double v,
+                             double tau, double *psi, double *r)
+{
+    double i1, i2, s, co;
+    if (w == 0.0) {
+        i1 = c * tau;
+        *psi = psi_k + v * i1;
+        *r = c;
+        return;
+    }
+    s = sin(w * tau);
+    co = cos(w * tau);
+    seg_integrals_sc(a, b, c, w, tau, s, co, &i1, &i2);
+    *psi = psi_k + v * i1;
+    *r = a * s + b * co + c;
 }
 
 /* seg_r: relative curvature of a segment at tau (the sinusoidal curvature of eq. 15). */
@@ -147,12 +174,20 @@ static inline void state_at(const double *segs, int n, double v, double t, doubl
     double b = SG(segs, k, C_B);
     double c = SG(segs, k, C_C);
     double w = SG(segs, k, C_W);
-    double i1, i2, psi_k;
-    seg_integrals(a, b, c, w, tau, &i1, &i2);
+    double i1, i2, psi_k, s, co;
+    if (w == 0.0) {
+        i1 = c * tau;
+        i2 = 0.5 * c * tau * tau;
+        *r = c;
+    } else { /* one sin and one cos for the integrals and r (seg_integrals, seg_r) */
+        s = sin(w * tau);
+        co = cos(w * tau);
+        seg_integrals_sc(a, b, c, w, tau, s, co, &i1, &i2);
+        *r = a * s + b * co + c;
+    }
     psi_k = SG(segs, k, C_PSI);
     *y = SG(segs, k, C_Y) + v * psi_k * tau + v * v * i2;
     *psi = psi_k + v * i1;
-    *r = seg_r(a, b, c, w, tau);
 }
 
 /* end_state: (y, psi) at the end of the eq. (15) manoeuvre, first quarter rho0 -> rho1
@@ -560,10 +595,12 @@ static inline double y_seg(const double *segs, int k, double v, double tau)
 static double psi_zero(const double *segs, int k, double v, double a_, double b_, double pa)
 {
     double x = 0.5 * (a_ + b_);
-    double px, dp, xn;
+    double px, dp, xn, rx;
     int it;
     for (it = 0; it < 50; it++) {
-        px = psi_seg(segs, k, v, x);
+        /* psi_seg and seg_r at x, sharing one sin and cos */
+        seg_psi_r(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C), SG(segs, k, C_W),
+                  SG(segs, k, C_PSI), v, x, &px, &rx);
         if (px == 0.0) {
             return x;
         }
@@ -572,8 +609,7 @@ static double psi_zero(const double *segs, int k, double v, double a_, double b_
         } else {
             b_ = x;
         }
-        dp = v * seg_r(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C), SG(segs, k, C_W),
-                       x);
+        dp = v * rx;
         xn = dp != 0.0 ? x - px / dp : 0.5 * (a_ + b_);
         if (!(a_ < xn && xn < b_)) {
             xn = 0.5 * (a_ + b_);
@@ -593,8 +629,8 @@ static void envelope(const double *segs, int n, double v, double t_from, double 
                      double *ymin_o, double *ymax_o, double *pmax_o)
 {
     double ymin = SW_INF, ymax = -SW_INF, pmax = 0.0;
-    double zs[4], cuts[6];
-    double t_k, d, lo, hi, yy, a_, b_, pa, pb;
+    double zs[4], cuts[6], pc[6];
+    double t_k, d, lo, hi, yy, a_, b_, pa, pb, i1, i2;
     int k, nz, nc, i;
     for (k = 0; k < n; k++) {
         t_k = SG(segs, k, C_T);
@@ -618,17 +654,20 @@ static void envelope(const double *segs, int n, double v, double t_from, double 
         }
         cuts[nc] = hi;
         nc += 1;
-        for (i = 0; i < nc; i++) {
-            yy = y_seg(segs, k, v, cuts[i]);
+        for (i = 0; i < nc; i++) { /* y_seg and psi_seg at the cut: one seg_integrals */
+            seg_integrals(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C),
+                          SG(segs, k, C_W), cuts[i], &i1, &i2);
+            yy = SG(segs, k, C_Y) + v * SG(segs, k, C_PSI) * cuts[i] + v * v * i2;
+            pc[i] = SG(segs, k, C_PSI) + v * i1;
             ymin = fmin_py(ymin, yy);
             ymax = fmax_py(ymax, yy);
-            pmax = fmax_py(pmax, fabs(psi_seg(segs, k, v, cuts[i])));
+            pmax = fmax_py(pmax, fabs(pc[i]));
         }
         for (i = 0; i < nc - 1; i++) {
             a_ = cuts[i];
             b_ = cuts[i + 1];
-            pa = psi_seg(segs, k, v, a_);
-            pb = psi_seg(segs, k, v, b_);
+            pa = pc[i]; /* psi_seg at a_ and b_, as computed above */
+            pb = pc[i + 1];
             if (pa * pb < 0.0 && fabs(pa) > 1e-13 && fabs(pb) > 1e-13) {
                 yy = y_seg(segs, k, v, psi_zero(segs, k, v, a_, b_, pa));
                 ymin = fmin_py(ymin, yy);

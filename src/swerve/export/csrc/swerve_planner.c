@@ -951,9 +951,8 @@ static void build_poly(const double *obs_row, double ys, double v, double L_e, d
 {
     double gap = obs_row[0], L = obs_row[1], Wd = obs_row[2], y = obs_row[3];
     double vx = obs_row[4], vy = obs_row[5];
-    double t1, t2, hx[12], hy[12], x0, yc, xmin, xmax, ymin, ymax, dx, dy, ln, nx, ny, mx, mn;
-    double pr;
-    int nh, i, i2, q;
+    double t1, t2, hx[12], hy[12], x0, yc, xmin, xmax, ymin, ymax;
+    int nh, i;
     window_(gap - ys, L + 2.0 * ys, v, vx, L_e, e, t_cap, &t1, &t2);
     if (t1 != t1) {
         MT(meta, j, 1) = 0.0;
@@ -975,27 +974,8 @@ static void build_poly(const double *obs_row, double ys, double v, double L_e, d
         ymin = fmin_py(ymin, hy[i]);
         ymax = fmax_py(ymax, hy[i]);
     }
-    for (i = 0; i < nh; i++) {
-        i2 = (i + 1) % nh;
-        dx = hx[i2] - hx[i];
-        dy = hy[i2] - hy[i];
-        ln = hypot(dx, dy);
-        nx = dy / ln;
-        ny = -dx / ln;
-        PV(P, j, i, 2) = nx;
-        PV(P, j, i, 3) = ny;
-        mx = -SW_INF;
-        mn = SW_INF;
-        for (q = 0; q < nh; q++) {
-            pr = hx[q] * nx + hy[q] * ny;
-            mx = fmax_py(mx, pr);
-            mn = fmin_py(mn, pr);
-        }
-        PV(P, j, i, 4) = mx;
-        PV(P, j, i, 5) = mn;
-    }
     MT(meta, j, 0) = (double)nh;
-    MT(meta, j, 1) = 1.0;
+    MT(meta, j, 1) = 2.0; /* valid; its edges' normals and extents on first use (poly_edges) */
     MT(meta, j, 2) = xmin;
     MT(meta, j, 3) = xmax;
     MT(meta, j, 4) = ymin;
@@ -1004,10 +984,43 @@ static void build_poly(const double *obs_row, double ys, double v, double L_e, d
     MT(meta, j, 7) = t2;
 }
 
+/* poly_edges: the rest of build_poly for polygon j (eq. 14), when a footprint test first needs
+ * it: each edge's unit outward normal (P columns 2, 3) and the polygon's extent along it (4: max,
+ * 5: min of the vertices' projections); meta's valid flag 2 becomes 1 (done). */
+static void poly_edges(double *P, double *meta, int j)
+{
+    double dx, dy, ln, nx, ny, mx, mn, pr;
+    int nh, i, i2, q;
+    if (MT(meta, j, 1) != 2.0) {
+        return;
+    }
+    nh = (int)MT(meta, j, 0);
+    for (i = 0; i < nh; i++) {
+        i2 = (i + 1) % nh;
+        dx = PV(P, j, i2, 0) - PV(P, j, i, 0);
+        dy = PV(P, j, i2, 1) - PV(P, j, i, 1);
+        ln = hypot(dx, dy);
+        nx = dy / ln;
+        ny = -dx / ln;
+        PV(P, j, i, 2) = nx;
+        PV(P, j, i, 3) = ny;
+        mx = -SW_INF;
+        mn = SW_INF;
+        for (q = 0; q < nh; q++) {
+            pr = PV(P, j, q, 0) * nx + PV(P, j, q, 1) * ny;
+            mx = fmax_py(mx, pr);
+            mn = fmin_py(mn, pr);
+        }
+        PV(P, j, i, 4) = mx;
+        PV(P, j, i, 5) = mn;
+    }
+    MT(meta, j, 1) = 1.0;
+}
+
 /* rect_hits_poly: separating-axis test: does the oriented rectangle (the ego footprint) overlap
- * collision polygon j (eq. 14; touching: no)? */
+ * collision polygon j (eq. 14; touching: no)? Its edges (poly_edges) once the boxes overlap. */
 static bool rect_hits_poly(double cx, double cy, double ux, double uy, double hl, double hw,
-                           const double *P, const double *meta, int j)
+                           double *P, double *meta, int j)
 {
     double ex = hl * fabs(ux) + hw * fabs(uy);
     double ey = hl * fabs(uy) + hw * fabs(ux);
@@ -1019,6 +1032,7 @@ static bool rect_hits_poly(double cx, double cy, double ux, double uy, double hl
     if (cy + ey <= MT(meta, j, 4) || cy - ey >= MT(meta, j, 5)) {
         return false;
     }
+    poly_edges(P, meta, j);
     nh = (int)MT(meta, j, 0);
     for (i = 0; i < nh; i++) {
         nx = PV(P, j, i, 2);
@@ -1156,7 +1170,7 @@ static void man_r_ends(const double *segs, int k0, double *rend)
  * band of the footprint over it and halved until the widening is below tol, where a touch is a
  * collision. t_mono: y nondecreasing from then on; psi_pk: max |psi|; rend: r_ends. */
 static bool path_clear_w(const double *segs, int n, double v, double L_e, double W_e,
-                         double tol, const double *P, const double *meta, int K,
+                         double tol, double *P, double *meta, int K,
                          sw_tmono *t_mono,
                          double psi_pk, const double *rend, double *stack,
                          swerve_planner_counts *cn)
@@ -1413,7 +1427,7 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
 /* _clear: path_clear_w of a candidate's rows against polygons P, meta (its r_ends filled
  * first): Algorithm 1's collision check (eq. 14). */
 static bool clear_(const double *segs, int nr, int n_pre, int K, const double *sp,
-                   swerve_planner_work *wk, const double *P, const double *meta, double pk,
+                   swerve_planner_work *wk, double *P, double *meta, double pk,
                    sw_tmono *t_mono)
 {
     man_r_ends(segs, n_pre, wk->rend);
@@ -1442,7 +1456,7 @@ static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, cons
     double *segs = wk->segs;
     double m[4], pk;
     sw_tmono t_mono;
-    const double *P, *meta;
+    double *P, *meta;
     int cs, nr;
     bool ok;
     cs = cand(pre, n_pre, sp, T, y_lim, segs, m, &nr, &wk->counts);

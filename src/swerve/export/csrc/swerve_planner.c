@@ -1763,8 +1763,14 @@ static void brake_outcome(double gap, double v, double vo, double a, double d, d
         mid = 0.5 * (lo + hi);
         brake_state(mid, v, a, d, J, &xm, &v_);
         if (xm - vo * mid < gap) {
+            if (mid == lo) { /* (lo, hi) unchanged: every later step repeats this one */
+                break;
+            }
             lo = mid;
         } else {
+            if (mid == hi) {
+                break;
+            }
             hi = mid;
         }
     }

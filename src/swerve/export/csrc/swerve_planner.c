@@ -1123,22 +1123,37 @@ static bool tmono_before(sw_tmono *tm, double t)
     return t >= tmono_value(tm);
 }
 
-/* _band: (min y, max y, max |psi|) over [t1, t2] (eq. 16): end values where y is monotone
- * (t >= t_mono), with the heading bound over [t1, t2] itself; else the exact envelope. */
-static void band(const double *segs, int n, double v, double t1, double t2, sw_tmono *t_mono,
-                 double pm_loc, double *ymn, double *ymx, double *pm)
+/* band_misses: does the footprint's lateral band over [t1, t2] miss the polygon's [y_lo, y_hi]
+ * (_band: the y range over [t1, t2] from the end values where y is monotone, t >= t_mono, with
+ * the heading bound over [t1, t2] itself, else the exact envelope (eq. 16); then the test of
+ * path_clear_w: min y - half >= y_hi or max y + half <= y_lo, half = W/2 + L/2 sin(min(pm,
+ * pi/2)), eq. 14)? Where y is monotone the half width is bounded before the heading range
+ * (psi_minmax) is computed: sin <= 1, so half <= W/2 + L/2 =: h_max (L >= 0; rounding is
+ * monotone), and min y - h_max >= y_hi or max y + h_max <= y_lo implies the test with half
+ * itself; this needs a non-NaN heading bound pm_loc (pm is then not NaN either). */
+static bool band_misses(const double *segs, int n, double v, double t1, double t2,
+                        sw_tmono *t_mono, double pm_loc, double W_e, double L_e, double y_lo,
+                        double y_hi)
 {
-    double y1, y2, p_, r_, pmin, pmax;
+    double y1, y2, p_, r_, pmin, pmax, ymn, ymx, pm, half, h_max;
     if (tmono_before(t_mono, t1)) {
         state_at(segs, n, v, t1, &y1, &p_, &r_);
         state_at(segs, n, v, t2, &y2, &p_, &r_);
+        ymn = fmin_py(y1, y2);
+        ymx = fmax_py(y1, y2);
+        if (pm_loc == pm_loc && L_e >= 0.0) {
+            h_max = 0.5 * W_e + 0.5 * L_e;
+            if (ymn - h_max >= y_hi || ymx + h_max <= y_lo) {
+                return true;
+            }
+        }
         psi_minmax(segs, n, v, t1, t2, &pmin, &pmax);
-        *ymn = fmin_py(y1, y2);
-        *ymx = fmax_py(y1, y2);
-        *pm = fmin_py(pm_loc, fmax_py(fabs(pmin), fabs(pmax)));
-        return;
+        pm = fmin_py(pm_loc, fmax_py(fabs(pmin), fabs(pmax)));
+    } else {
+        envelope(segs, n, v, t1, t2, &ymn, &ymx, &pm);
     }
-    envelope(segs, n, v, t1, t2, ymn, ymx, pm);
+    half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pm, 0.5 * SW_PI));
+    return ymn - half >= y_hi || ymx + half <= y_lo;
 }
 
 /* man_r_ends: rend rows of the eq. (15) manoeuvre (T1..T6, tail at k0..k0+6) from its
@@ -1175,8 +1190,8 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
                          double psi_pk, const double *rend, double *stack,
                          swerve_planner_counts *cn)
 {
-    double ta, tb, ymn, ymx, pm, half, s0, s1, piece, t1, t2, h, tm, y, psi, r_, rl, vrh;
-    double dlat, dlon, cx, pb;
+    double ta, tb, pm, s0, s1, piece, t1, t2, h, tm, y, psi, r_, rl, vrh;
+    double dlat, dlon, cx;
     bool straight;
     int k, sp, q, m, jp;
     cn->clears += 1;
@@ -1186,9 +1201,8 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
         }
         ta = MT(meta, k, 6);
         tb = MT(meta, k, 7);
-        band(segs, n, v, ta, tb, t_mono, psi_pk, &ymn, &ymx, &pm);
-        half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pm, 0.5 * SW_PI));
-        if (ymn - half >= MT(meta, k, 5) || ymx + half <= MT(meta, k, 4)) {
+        if (band_misses(segs, n, v, ta, tb, t_mono, psi_pk, W_e, L_e, MT(meta, k, 4),
+                        MT(meta, k, 5))) {
             continue;
         }
         /* initial intervals: the window cut at segment ends, pieces of <= PIECE_S inside each
@@ -1239,9 +1253,8 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
             cx = v * tm - 0.5 * L_e;
             if (rect_hits_poly(cx, y, cos(psi), sin(psi), 0.5 * L_e + dlon, 0.5 * W_e + dlat, P,
                                meta, k)) {
-                band(segs, n, v, t1, t2, t_mono, pm, &ymn, &ymx, &pb);
-                half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pb, 0.5 * SW_PI));
-                if (ymn - half >= MT(meta, k, 5) || ymx + half <= MT(meta, k, 4)) {
+                if (band_misses(segs, n, v, t1, t2, t_mono, pm, W_e, L_e, MT(meta, k, 4),
+                                MT(meta, k, 5))) {
                     continue;
                 }
                 if (dlat <= tol || h < 1e-6 || sp + 2 > STACK) {

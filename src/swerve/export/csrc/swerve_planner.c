@@ -238,6 +238,27 @@ static inline void put_row(double *segs, int k, double t, double d, double a, do
     SG(segs, k, C_Y) = y;
 }
 
+/* fill_row: row n + j of fill_maneuver (eq. 15: curvature a sin(w tau) + b cos(w tau) + c over
+ * [0, d]) at (t, psi, y), then (t, psi, y) advanced to its end (eq. 16; a quarter wave, ww > 0,
+ * ends at sin = 1, cos = 0). */
+static inline void fill_row(double *segs, int k, double d, double a, double b, double c,
+                            double ww, double v, double q, double iw, double *t, double *p,
+                            double *y)
+{
+    double i1, i2;
+    put_row(segs, k, *t, d, a, b, c, ww, *p, *y);
+    if (ww > 0.0) { /* quarter wave: sin = 1, cos = 0 */
+        i1 = (a + b) * iw + c * q;
+        i2 = a * (q - iw) * iw + b * iw * iw + 0.5 * c * q * q;
+    } else {
+        i1 = c * d;
+        i2 = 0.5 * c * d * d;
+    }
+    *y = *y + v * *p * d + v * v * i2;
+    *p = *p + v * i1;
+    *t += d;
+}
+
 /* fill_maneuver: append T1..T6 of eq. (15) and the tail at t0; return the new row count. */
 static int fill_maneuver(double *segs, int n, double t0, double y0, double psi0, double r0,
                          double v, double T, double r1, double r2, double T12, double T22)
@@ -248,34 +269,12 @@ static int fill_maneuver(double *segs, int n, double t0, double y0, double psi0,
     double t = t0;
     double y = y0;
     double p = psi0;
-    double d, a, b, c, ww, i1, i2;
-    int j;
-    for (j = 0; j < 6; j++) {
-        if (j == 0) {
-            d = q; a = r1 - r0; b = 0.0; c = r0; ww = w;
-        } else if (j == 1) {
-            d = T12; a = 0.0; b = 0.0; c = r1; ww = 0.0;
-        } else if (j == 2) {
-            d = q; a = 0.0; b = r1; c = 0.0; ww = w;
-        } else if (j == 3) {
-            d = q; a = -r2; b = 0.0; c = 0.0; ww = w;
-        } else if (j == 4) {
-            d = T22; a = 0.0; b = 0.0; c = -r2; ww = 0.0;
-        } else {
-            d = q; a = 0.0; b = -r2; c = 0.0; ww = w;
-        }
-        put_row(segs, n + j, t, d, a, b, c, ww, p, y);
-        if (ww > 0.0) { /* quarter wave: sin = 1, cos = 0 */
-            i1 = (a + b) * iw + c * q;
-            i2 = a * (q - iw) * iw + b * iw * iw + 0.5 * c * q * q;
-        } else {
-            i1 = c * d;
-            i2 = 0.5 * c * d * d;
-        }
-        y = y + v * p * d + v * v * i2;
-        p = p + v * i1;
-        t += d;
-    }
+    fill_row(segs, n, q, r1 - r0, 0.0, r0, w, v, q, iw, &t, &p, &y);     /* T1: rho0 -> rho1 */
+    fill_row(segs, n + 1, T12, 0.0, 0.0, r1, 0.0, v, q, iw, &t, &p, &y); /* T2: rho1 */
+    fill_row(segs, n + 2, q, 0.0, r1, 0.0, w, v, q, iw, &t, &p, &y);     /* T3: rho1 -> 0 */
+    fill_row(segs, n + 3, q, -r2, 0.0, 0.0, w, v, q, iw, &t, &p, &y);    /* T4: 0 -> -rho2 */
+    fill_row(segs, n + 4, T22, 0.0, 0.0, -r2, 0.0, v, q, iw, &t, &p, &y); /* T5: -rho2 */
+    fill_row(segs, n + 5, q, 0.0, -r2, 0.0, w, v, q, iw, &t, &p, &y);    /* T6: -rho2 -> 0 */
     put_row(segs, n + 6, t, SW_INF, 0.0, 0.0, 0.0, 0.0, p, y);
     return n + 7;
 }

@@ -282,12 +282,13 @@ static int fill_maneuver(double *segs, int n, double t0, double y0, double psi0,
 /* ================================================================== closed_form.py */
 
 /* _quad_roots: roots (ascending, NaN if absent) of the quadratic through (0,f0), (h,f1),
- * (2h,f2) = target (the y_end(T12) / y_end(T22) curves of cases 1 and 2, eq. 15-16). */
-static void quad_roots(double f0, double f1, double f2, double h, double target, double *r1,
-                       double *r2)
+ * (2h,f2) = target (the y_end(T12) / y_end(T22) curves of cases 1 and 2, eq. 15-16), given its
+ * coefficients A = (f2 - 2 f1 + f0) / (2 h^2) (of x^2) and B = (4 f1 - 3 f0 - f2) / (2 h) (of
+ * x), which do not depend on the target (a solve of the same curve for another target reuses
+ * them: swerve_solve_memo). */
+static void quad_roots_ab(double f0, double A, double B, double h, double target, double *r1,
+                          double *r2)
 {
-    double A = (f2 - 2.0 * f1 + f0) / (2.0 * h * h);
-    double B = (4.0 * f1 - 3.0 * f0 - f2) / (2.0 * h);
     double C = f0 - target;
     double scale = fabs(B) * h + fabs(C) + fabs(A) * h * h;
     double disc, sq, qq, x1, x2;
@@ -329,20 +330,54 @@ static void quad_roots(double f0, double f1, double f2, double h, double target,
     *r2 = x1;
 }
 
+/* same_bits: a and b are the same double (== and the same sign of zero; NaN never). */
+static bool same_bits(double a, double b)
+{
+    return a == b && (signbit(a) != 0) == (signbit(b) != 0);
+}
+
+/* memo_use: make mm the memo of the solve (eq. 15-16) of (y0, psi0, r0, v, T, R1, R2): kept if
+ * it already is (the same inputs bit for bit: what it holds is what the cases would compute
+ * again), else emptied and keyed anew. */
+static void memo_use(swerve_solve_memo *mm, double y0, double psi0, double r0, double v,
+                     double T, double R1, double R2)
+{
+    double key[7];
+    int i;
+    bool same = mm->have != 0;
+    key[0] = y0; key[1] = psi0; key[2] = r0; key[3] = v; key[4] = T; key[5] = R1; key[6] = R2;
+    for (i = 0; i < 7 && same; i++) {
+        same = same_bits(mm->key[i], key[i]);
+    }
+    if (!same) {
+        for (i = 0; i < 7; i++) {
+            mm->key[i] = key[i];
+        }
+        mm->have = 1;
+    }
+}
+
 /* case3: case 3 of eq. (15)-(16) (no plateau): psi_end, y_end are affine in (rho1, rho2), a
  * 2x2 linear solve; (rho1, rho2), NaN if singular. */
 static void case3(double y0, double psi0, double r0, double v, double T, double y_lim,
-                  double *o1, double *o2)
+                  swerve_solve_memo *mm, double *o1, double *o2)
 {
     double y00, p00, y10, p10, y01, p01, a11, a12, a21, a22, det, b1, b2;
-    end_state(y0, psi0, r0, v, T, 0.0, 0.0, 0.0, 0.0, &y00, &p00);
-    end_state(y0, psi0, r0, v, T, 1.0, 0.0, 0.0, 0.0, &y10, &p10);
-    end_state(y0, psi0, r0, v, T, 0.0, 1.0, 0.0, 0.0, &y01, &p01);
-    a11 = p10 - p00;
-    a12 = p01 - p00;
-    a21 = y10 - y00;
-    a22 = y01 - y00;
-    det = a11 * a22 - a12 * a21;
+    double *c = mm->c3;
+    if (!(mm->have & 2)) { /* the target-free part (memo: y00, p00, a11, a12, a21, a22, det) */
+        end_state(y0, psi0, r0, v, T, 0.0, 0.0, 0.0, 0.0, &y00, &p00);
+        end_state(y0, psi0, r0, v, T, 1.0, 0.0, 0.0, 0.0, &y10, &p10);
+        end_state(y0, psi0, r0, v, T, 0.0, 1.0, 0.0, 0.0, &y01, &p01);
+        a11 = p10 - p00;
+        a12 = p01 - p00;
+        a21 = y10 - y00;
+        a22 = y01 - y00;
+        c[0] = y00; c[1] = p00; c[2] = a11; c[3] = a12; c[4] = a21; c[5] = a22;
+        c[6] = a11 * a22 - a12 * a21;
+        mm->have |= 2;
+    }
+    y00 = c[0]; p00 = c[1]; a11 = c[2]; a12 = c[3]; a21 = c[4]; a22 = c[5];
+    det = c[6];
     if (det == 0.0) {
         *o1 = SW_NAN;
         *o2 = SW_NAN;
@@ -357,22 +392,31 @@ static void case3(double y0, double psi0, double r0, double v, double T, double 
 /* case1: case 1 of eq. (15)-(16) (both plateaus): rho1 = R1, rho2 = R2; the heading fixes
  * T22(T12) and y_end is quadratic in T12; (T12, T22), NaN if none. */
 static void case1(double y0, double psi0, double r0, double v, double T, double y_lim,
-                  double R1, double R2, double *o1, double *o2)
+                  double R1, double R2, swerve_solve_memo *mm, double *o1, double *o2)
 {
     double p0, f0, f1, f2, xs[2], dummy, x, t22;
+    double *c = mm->c1;
     int i;
     *o1 = SW_NAN;
     *o2 = SW_NAN;
     if (R1 <= 0.0 || R2 <= 0.0) {
         return;
     }
-    end_state(y0, psi0, r0, v, T, R1, R2, 0.0, 0.0, &dummy, &p0);
-    /* psi_end = p0 + v R1 T12 - v R2 T22 = 0 */
-    end_state(y0, psi0, r0, v, T, R1, R2, 0.0, p0 / (v * R2), &f0, &dummy);
-    end_state(y0, psi0, r0, v, T, R1, R2, T, (p0 + v * R1 * T) / (v * R2), &f1, &dummy);
-    end_state(y0, psi0, r0, v, T, R1, R2, 2.0 * T, (p0 + 2.0 * v * R1 * T) / (v * R2), &f2,
-              &dummy);
-    quad_roots(f0, f1, f2, T, y_lim, &xs[0], &xs[1]);
+    if (!(mm->have & 16)) { /* the target-free part (memo: p0, f0, A, B of quad_roots) */
+        end_state(y0, psi0, r0, v, T, R1, R2, 0.0, 0.0, &dummy, &p0);
+        /* psi_end = p0 + v R1 T12 - v R2 T22 = 0 */
+        end_state(y0, psi0, r0, v, T, R1, R2, 0.0, p0 / (v * R2), &f0, &dummy);
+        end_state(y0, psi0, r0, v, T, R1, R2, T, (p0 + v * R1 * T) / (v * R2), &f1, &dummy);
+        end_state(y0, psi0, r0, v, T, R1, R2, 2.0 * T, (p0 + 2.0 * v * R1 * T) / (v * R2), &f2,
+                  &dummy);
+        c[0] = p0;
+        c[1] = f0;
+        c[2] = (f2 - 2.0 * f1 + f0) / (2.0 * T * T);
+        c[3] = (4.0 * f1 - 3.0 * f0 - f2) / (2.0 * T);
+        mm->have |= 16;
+    }
+    p0 = c[0];
+    quad_roots_ab(c[1], c[2], c[3], T, y_lim, &xs[0], &xs[1]);
     for (i = 0; i < 2; i++) {
         x = xs[i];
         if (x == x && x >= -1e-12 * T) {
@@ -390,23 +434,34 @@ static void case1(double y0, double psi0, double r0, double v, double T, double 
 /* case2a: case 2 of eq. (15)-(16) with the first plateau: rho1 = R1, T22 = 0; unknowns
  * (T12, rho2), NaN if none. */
 static void case2a(double y0, double psi0, double r0, double v, double T, double y_lim,
-                   double R1, double R2, double *o1, double *o2)
+                   double R1, double R2, swerve_solve_memo *mm, double *o1, double *o2)
 {
     double pa, pb, d, f0, f1, f2, xs[2], dummy, tol, x, rho2;
+    double *c = mm->c2a;
     int i;
     *o1 = SW_NAN;
     *o2 = SW_NAN;
     if (R1 <= 0.0) {
         return;
     }
-    end_state(y0, psi0, r0, v, T, R1, 0.0, 0.0, 0.0, &dummy, &pa);
-    end_state(y0, psi0, r0, v, T, R1, 1.0, 0.0, 0.0, &dummy, &pb);
-    d = pb - pa; /* d psi_end / d rho2 (= -v T/pi) */
-    end_state(y0, psi0, r0, v, T, R1, -pa / d, 0.0, 0.0, &f0, &dummy);
-    end_state(y0, psi0, r0, v, T, R1, -(pa + v * R1 * T) / d, T, 0.0, &f1, &dummy);
-    end_state(y0, psi0, r0, v, T, R1, -(pa + 2.0 * v * R1 * T) / d, 2.0 * T, 0.0, &f2,
-              &dummy);
-    quad_roots(f0, f1, f2, T, y_lim, &xs[0], &xs[1]);
+    if (!(mm->have & 4)) { /* the target-free part (memo: pa, d, f0, A, B of quad_roots) */
+        end_state(y0, psi0, r0, v, T, R1, 0.0, 0.0, 0.0, &dummy, &pa);
+        end_state(y0, psi0, r0, v, T, R1, 1.0, 0.0, 0.0, &dummy, &pb);
+        d = pb - pa; /* d psi_end / d rho2 (= -v T/pi) */
+        end_state(y0, psi0, r0, v, T, R1, -pa / d, 0.0, 0.0, &f0, &dummy);
+        end_state(y0, psi0, r0, v, T, R1, -(pa + v * R1 * T) / d, T, 0.0, &f1, &dummy);
+        end_state(y0, psi0, r0, v, T, R1, -(pa + 2.0 * v * R1 * T) / d, 2.0 * T, 0.0, &f2,
+                  &dummy);
+        c[0] = pa;
+        c[1] = d;
+        c[2] = f0;
+        c[3] = (f2 - 2.0 * f1 + f0) / (2.0 * T * T);
+        c[4] = (4.0 * f1 - 3.0 * f0 - f2) / (2.0 * T);
+        mm->have |= 4;
+    }
+    pa = c[0];
+    d = c[1];
+    quad_roots_ab(c[2], c[3], c[4], T, y_lim, &xs[0], &xs[1]);
     tol = 1e-12 * (fabs(R1) + fabs(R2));
     for (i = 0; i < 2; i++) {
         x = xs[i];
@@ -425,23 +480,34 @@ static void case2a(double y0, double psi0, double r0, double v, double T, double
 /* case2b: case 2 of eq. (15)-(16) with the second plateau: rho2 = R2, T12 = 0; unknowns
  * (rho1, T22), NaN if none. */
 static void case2b(double y0, double psi0, double r0, double v, double T, double y_lim,
-                   double R1, double R2, double *o1, double *o2)
+                   double R1, double R2, swerve_solve_memo *mm, double *o1, double *o2)
 {
     double pa, pb, d, f0, f1, f2, xs[2], dummy, tol, x, rho1;
+    double *c = mm->c2b;
     int i;
     *o1 = SW_NAN;
     *o2 = SW_NAN;
     if (R2 <= 0.0) {
         return;
     }
-    end_state(y0, psi0, r0, v, T, 0.0, R2, 0.0, 0.0, &dummy, &pa);
-    end_state(y0, psi0, r0, v, T, 1.0, R2, 0.0, 0.0, &dummy, &pb);
-    d = pb - pa; /* d psi_end / d rho1 */
-    end_state(y0, psi0, r0, v, T, -pa / d, R2, 0.0, 0.0, &f0, &dummy);
-    end_state(y0, psi0, r0, v, T, -(pa - v * R2 * T) / d, R2, 0.0, T, &f1, &dummy);
-    end_state(y0, psi0, r0, v, T, -(pa - 2.0 * v * R2 * T) / d, R2, 0.0, 2.0 * T, &f2,
-              &dummy);
-    quad_roots(f0, f1, f2, T, y_lim, &xs[0], &xs[1]);
+    if (!(mm->have & 8)) { /* the target-free part (memo: pa, d, f0, A, B of quad_roots) */
+        end_state(y0, psi0, r0, v, T, 0.0, R2, 0.0, 0.0, &dummy, &pa);
+        end_state(y0, psi0, r0, v, T, 1.0, R2, 0.0, 0.0, &dummy, &pb);
+        d = pb - pa; /* d psi_end / d rho1 */
+        end_state(y0, psi0, r0, v, T, -pa / d, R2, 0.0, 0.0, &f0, &dummy);
+        end_state(y0, psi0, r0, v, T, -(pa - v * R2 * T) / d, R2, 0.0, T, &f1, &dummy);
+        end_state(y0, psi0, r0, v, T, -(pa - 2.0 * v * R2 * T) / d, R2, 0.0, 2.0 * T, &f2,
+                  &dummy);
+        c[0] = pa;
+        c[1] = d;
+        c[2] = f0;
+        c[3] = (f2 - 2.0 * f1 + f0) / (2.0 * T * T);
+        c[4] = (4.0 * f1 - 3.0 * f0 - f2) / (2.0 * T);
+        mm->have |= 8;
+    }
+    pa = c[0];
+    d = c[1];
+    quad_roots_ab(c[2], c[3], c[4], T, y_lim, &xs[0], &xs[1]);
     tol = 1e-12 * (fabs(R1) + fabs(R2));
     for (i = 0; i < 2; i++) {
         x = xs[i];
@@ -461,15 +527,16 @@ static void case2b(double y0, double psi0, double r0, double v, double T, double
  * paper_order false: case 3, then 2, then 1 (the signs and limits of each solution decide);
  * true: the paper's order 1, 2, 3 (the same answer). */
 static int solve(double y0, double psi0, double r0, double v, double T, double y_lim,
-                 double R1, double R2, bool paper_order, double *r1o, double *r2o,
-                 double *t12o, double *t22o)
+                 double R1, double R2, bool paper_order, swerve_solve_memo *mm, double *r1o,
+                 double *r2o, double *t12o, double *t22o)
 {
     double tol = 1e-12 * (fabs(R1) + fabs(R2));
     double r1, r2, t12, t22;
     bool first_a;
     int variant;
+    memo_use(mm, y0, psi0, r0, v, T, R1, R2);
     if (paper_order) {
-        case1(y0, psi0, r0, v, T, y_lim, R1, R2, &t12, &t22);
+        case1(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &t12, &t22);
         if (t12 == t12) {
             *r1o = R1; *r2o = R2; *t12o = t12; *t22o = t22;
             return 1;
@@ -477,20 +544,20 @@ static int solve(double y0, double psi0, double r0, double v, double T, double y
         for (variant = 0; variant < 2; variant++) {
             first_a = R2 >= R1; /* the smaller limit saturates (paper) */
             if ((variant == 0) == first_a) {
-                case2a(y0, psi0, r0, v, T, y_lim, R1, R2, &t12, &r2);
+                case2a(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &t12, &r2);
                 if (t12 == t12) {
                     *r1o = R1; *r2o = r2; *t12o = t12; *t22o = 0.0;
                     return 2;
                 }
             } else {
-                case2b(y0, psi0, r0, v, T, y_lim, R1, R2, &r1, &t22);
+                case2b(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &r1, &t22);
                 if (r1 == r1) {
                     *r1o = r1; *r2o = R2; *t12o = 0.0; *t22o = t22;
                     return 2;
                 }
             }
         }
-        case3(y0, psi0, r0, v, T, y_lim, &r1, &r2);
+        case3(y0, psi0, r0, v, T, y_lim, mm, &r1, &r2);
         if (r1 == r1 && -R2 - tol <= r1 && r1 <= R1 + tol && -R1 - tol <= r2
             && r2 <= R2 + tol) {
             *r1o = r1; *r2o = r2; *t12o = 0.0; *t22o = 0.0;
@@ -499,7 +566,7 @@ static int solve(double y0, double psi0, double r0, double v, double T, double y
         *r1o = SW_NAN; *r2o = SW_NAN; *t12o = SW_NAN; *t22o = SW_NAN;
         return 0;
     }
-    case3(y0, psi0, r0, v, T, y_lim, &r1, &r2);
+    case3(y0, psi0, r0, v, T, y_lim, mm, &r1, &r2);
     if (r1 != r1) {
         *r1o = SW_NAN; *r2o = SW_NAN; *t12o = SW_NAN; *t22o = SW_NAN;
         return 0;
@@ -515,20 +582,20 @@ static int solve(double y0, double psi0, double r0, double v, double T, double y
     first_a = R2 >= R1;
     for (variant = 0; variant < 2; variant++) {
         if ((variant == 0) == first_a) {
-            case2a(y0, psi0, r0, v, T, y_lim, R1, R2, &t12, &r2);
+            case2a(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &t12, &r2);
             if (t12 == t12) {
                 *r1o = R1; *r2o = r2; *t12o = t12; *t22o = 0.0;
                 return 2;
             }
         } else {
-            case2b(y0, psi0, r0, v, T, y_lim, R1, R2, &r1, &t22);
+            case2b(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &r1, &t22);
             if (r1 == r1) {
                 *r1o = r1; *r2o = R2; *t12o = 0.0; *t22o = t22;
                 return 2;
             }
         }
     }
-    case1(y0, psi0, r0, v, T, y_lim, R1, R2, &t12, &t22);
+    case1(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &t12, &t22);
     if (t12 == t12) {
         *r1o = R1; *r2o = R2; *t12o = t12; *t22o = t22;
         return 1;
@@ -1320,13 +1387,13 @@ static bool steerable(const double *segs, int n_pre, int nr, int cs, double rate
 /* _cand: solve one candidate (eq. 15-16) and fill its path (prefix, T1..T6, tail) into segs;
  * its case (the rows' count in *nr, the solution in m[4]: rho1, rho2, T12, T22). */
 static int cand(const double *pre, int n_pre, const double *sp, double T, double y_lim,
-                double *segs, double *m, int *nr, swerve_planner_counts *cn)
+                double *segs, double *m, int *nr, swerve_planner_work *wk)
 {
     double t0 = sp[S_T0], y0 = sp[S_Y0], psi0 = sp[S_PSI0], r0 = sp[S_R0], v = sp[S_V];
     int cs, k, c;
-    cn->solves += 1;
-    cs = solve(y0, psi0, r0, v, T, y_lim, sp[S_R1], sp[S_R2], false, &m[0], &m[1], &m[2],
-               &m[3]);
+    wk->counts.solves += 1;
+    cs = solve(y0, psi0, r0, v, T, y_lim, sp[S_R1], sp[S_R2], false, &wk->memo, &m[0], &m[1],
+               &m[2], &m[3]);
     if (cs == 0) {
         *nr = 0;
         return 0;
@@ -1471,7 +1538,7 @@ static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, cons
     double *P, *meta;
     int cs, nr;
     bool ok;
-    cs = cand(pre, n_pre, sp, T, y_lim, segs, m, &nr, &wk->counts);
+    cs = cand(pre, n_pre, sp, T, y_lim, segs, m, &nr, wk);
     if (!steerable(segs, n_pre, nr, cs, sp[S_RATE])) {
         return false;
     }
@@ -1493,13 +1560,13 @@ static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, cons
  * keeps the curvature rate within sp[S_RATE] (the steering rate limit), or NaN if no period up
  * to T_RATE_CAP does. */
 static double quickest_steerable(const double *pre, int n_pre, const double *sp, double T_min,
-                                 double y_lim, double *segs, swerve_planner_counts *cn)
+                                 double y_lim, double *segs, swerve_planner_work *wk)
 {
     double rate_max = sp[S_RATE];
     double m[4], lo, hi, mid;
     int cs, nr;
     bool found = false;
-    cs = cand(pre, n_pre, sp, T_min, y_lim, segs, m, &nr, cn);
+    cs = cand(pre, n_pre, sp, T_min, y_lim, segs, m, &nr, wk);
     if (cs == 0 || steerable(segs, n_pre, nr, cs, rate_max)) {
         return T_min;
     }
@@ -1507,7 +1574,7 @@ static double quickest_steerable(const double *pre, int n_pre, const double *sp,
     hi = T_min;
     while (hi < SWERVE_T_RATE_CAP) {
         hi = fmin_py(hi * 1.25, SWERVE_T_RATE_CAP);
-        cs = cand(pre, n_pre, sp, hi, y_lim, segs, m, &nr, cn);
+        cs = cand(pre, n_pre, sp, hi, y_lim, segs, m, &nr, wk);
         if (steerable(segs, n_pre, nr, cs, rate_max)) {
             found = true;
             break;
@@ -1519,7 +1586,7 @@ static double quickest_steerable(const double *pre, int n_pre, const double *sp,
     }
     while (hi - lo > 1e-3) {
         mid = 0.5 * (lo + hi);
-        cs = cand(pre, n_pre, sp, mid, y_lim, segs, m, &nr, cn);
+        cs = cand(pre, n_pre, sp, mid, y_lim, segs, m, &nr, wk);
         if (steerable(segs, n_pre, nr, cs, rate_max)) {
             hi = mid;
         } else {
@@ -1566,7 +1633,7 @@ static bool extreme(const double *pre, int n_pre, const double *obs, int K, doub
     int cs, nr;
     bool ok0;
     if (sp[S_RATE] < SW_INF) {
-        T_min = quickest_steerable(pre, n_pre, sp, T_min, y_road, wk->segs, &wk->counts);
+        T_min = quickest_steerable(pre, n_pre, sp, T_min, y_road, wk->segs, wk);
         if (T_min != T_min) { /* no period up to T_RATE_CAP: this side has no manoeuvre */
             out[SWERVE_O_XCASE] = 0.0;
             out[SWERVE_O_XCLEAR] = 0.0;
@@ -1575,7 +1642,7 @@ static bool extreme(const double *pre, int n_pre, const double *obs, int K, doub
             return false;
         }
     }
-    cs = cand(pre, n_pre, sp, T_min, y_road, wk->segs, m, &nr, &wk->counts);
+    cs = cand(pre, n_pre, sp, T_min, y_road, wk->segs, m, &nr, wk);
     out[SWERVE_O_XCASE] = (double)cs;
     out[SWERVE_O_XT] = T_min;
     out[SWERVE_O_XY] = y_road;
@@ -1672,7 +1739,7 @@ static void algorithm1(const double *pre, int n_pre, const double *obs, int K, d
     out[SWERVE_O_NSEQ] = (double)nseq;
     best = search_(pre, n_pre, obs, K, sp, wk, T_min, kk, nseq, search, &n_it);
     cand_at(sp, T_min, kk, best, &Tb, &yb);
-    cs = cand(pre, n_pre, sp, Tb, yb, wk->segs, m, &nr, &wk->counts);
+    cs = cand(pre, n_pre, sp, Tb, yb, wk->segs, m, &nr, wk);
     out[SWERVE_O_FOUND] = 1.0;
     out[SWERVE_O_T] = Tb;
     out[SWERVE_O_Y] = yb;
@@ -2193,6 +2260,7 @@ int swerve_plan(swerve_planner_work *wk, const double *ego, const double *road,
     wk->counts.polygons = 0;
     wk->counts.clears = 0;
     wk->counts.intervals = 0;
+    wk->memo.have = 0; /* the solve memo: empty (the block's contents mean nothing yet) */
     v = ego[0];
     kappa = road[2];
     for (i = 0; i < SWERVE_OUT_SIZE(K); i++) {

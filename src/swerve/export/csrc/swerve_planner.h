@@ -166,6 +166,18 @@ typedef struct {
     uint32_t intervals; /* station intervals tested (a footprint against one polygon) */
 } swerve_planner_counts;
 
+/* What a closed-form solve (eq. 15-16) computed that does not depend on its target y_lim, for
+ * the next solve of the same start state, period and limits (key, bit for bit): Algorithm 1's
+ * first candidates all have c_0's period. Internal to swerve_plan. */
+typedef struct {
+    double key[7];  /* y0, psi0, rho0, v, T, R1, R2 */
+    double c3[7];   /* case 3: y00, p00, a11, a12, a21, a22, det */
+    double c2a[5];  /* case 2 (first plateau): pa, d, f0, and the quadratic's A, B */
+    double c2b[5];  /* case 2 (second plateau): the same */
+    double c1[4];   /* case 1: p0, f0, A, B */
+    int32_t have;   /* 0: empty; bit 0: keyed; bits 1..4: c3, c2a, c2b, c1 hold values */
+} swerve_solve_memo;
+
 /* Every buffer one plan needs, in one block the caller owns (a static, or on its stack):
  * about 97 kB with the default sizes. Its contents between calls mean nothing but counts. */
 typedef struct {
@@ -182,6 +194,7 @@ typedef struct {
     double stack[SWERVE_STACK * 2];               /* station intervals */
     double sp[SWERVE_SIDE_N];                     /* the scalars of one side's problem */
     double row[SWERVE_OBS_N];                     /* an obstacle moved (steer point) */
+    swerve_solve_memo memo;                       /* the last solve's target-free part */
 } swerve_planner_work;
 
 /* Detection to verdict (section III; plan_kernel): collision areas (eq. 12-14), threats, both

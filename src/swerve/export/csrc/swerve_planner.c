@@ -1471,15 +1471,78 @@ static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin
     return tmono_known(SW_INF);
 }
 
+/* tmono_finite: t_mono < inf, from the bracket where it decides (t_mono <= hi < inf). */
+static bool tmono_finite(sw_tmono *tm)
+{
+    if (!tm->known && tm->lo <= tm->hi && tm->hi < SW_INF) {
+        return true;
+    }
+    return tmono_value(tm) < SW_INF;
+}
+
+/* Slack of a bound on y [m] against the floating-point value the exact code computes (the
+ * computed y of eq. 16 at a point is within ~1e-13 m of the true one for |y| of tens of metres;
+ * this is 1e6 times that): a bound decides a road check only with this much to spare. */
+#define SW_Y_SLACK 1e-6
+
+/* tmono_y_floor: a lower bound (eq. 16) on y at every point of t_mono's unresolved bracket
+ * [t_k + a_, t_k + d]: psi rises there (r >= 0 in that row after a_, see man_t_mono) from pa < 0
+ * through its zero, so y' = v psi >= v pa until the zero and >= 0 after it, and y >= y(a_) -
+ * v |pa| (d - a_); false (no bound) if t_mono is already known or the numbers are not finite. */
+static bool tmono_y_floor(const sw_tmono *tm, double *lb)
+{
+    if (tm->known || !(tm->a_ <= tm->d)) {
+        return false;
+    }
+    *lb = y_seg(tm->segs, tm->k, tm->v, tm->a_) - tm->v * fabs(tm->pa) * (tm->d - tm->a_);
+    return isfinite(*lb);
+}
+
+/* man_y_bounds: bounds (lo_b <= min y, max y <= hi_b, eq. 16) over t >= t0 of an eq. (15)
+ * manoeuvre (rows k0..k0+6) that starts with psi > 0 and a negative curvature rho0 < 0 in T1,
+ * rho1, rho2 >= 0, and whose upward zero of psi (t_mono) is an unresolved bracket: psi falls
+ * over T1 while r < 0 (until tau* = asin(-rho0 / (rho1 - rho0)) / w), so y rises at most
+ * v psi0 tau* and falls to its one local minimum at t_mono (>= tmono_y_floor), then rises with
+ * psi >= 0 through T3 and, psi falling back to ~0 over T4..T6, to y_b = the end's y; the tail
+ * (and psi's rounding residue at the end) moves y by at most v (|psi_end| + 1e-12 |psi_peak|)
+ * T_CAP (y_range's horizon). The prefix rows must end by t0 (they count only at t0). False if
+ * the rows are not of that form (then no bound). */
+static bool man_y_bounds(const double *segs, int k0, double v, double t0, const sw_tmono *tm,
+                         double *lo_b, double *hi_b)
+{
+    double psi0 = SG(segs, k0, C_PSI), a = SG(segs, k0, C_A), c = SG(segs, k0, C_C);
+    double w = SG(segs, k0, C_W), y_a = SG(segs, k0, C_Y), y_b = SG(segs, k0 + 6, C_Y);
+    double z, tau_s, drift, lb;
+    int k;
+    if (!(psi0 > 0.0 && a > 0.0 && c < 0.0 && SG(segs, k0, C_B) == 0.0 && w > 0.0
+          && SG(segs, k0 + 1, C_C) >= 0.0 && SG(segs, k0 + 4, C_C) <= 0.0)) {
+        return false;
+    }
+    for (k = 0; k < k0; k++) {
+        if (!(SG(segs, k, C_T) + SG(segs, k, C_D) <= t0)) {
+            return false;
+        }
+    }
+    z = -c / a;
+    if (!(0.0 < z && z < 1.0) || !tmono_y_floor(tm, &lb)) {
+        return false;
+    }
+    tau_s = asin(z) / w;
+    drift = v * (fabs(SG(segs, k0 + 6, C_PSI)) + 1e-12 * fabs(SG(segs, k0 + 3, C_PSI))) * T_CAP;
+    *lo_b = fmin_py(fmin_py(y_a, lb), y_b - drift);
+    *hi_b = fmax_py(y_a + v * psi0 * tau_s, y_b + drift);
+    return isfinite(*lo_b) && isfinite(*hi_b);
+}
+
 /* _judge: (inside the road, max |psi|, t_mono) of a candidate (Algorithm 1's road check),
  * mostly from its row table; t_mono's Newton search is left to its first use (sw_tmono). */
 static bool judge(const double *segs, int nr, int n_pre, const double *sp, double *pk_o,
                   sw_tmono *t_mono_o)
 {
     double v = sp[S_V], t0 = sp[S_T0], pre_pmin = sp[S_PREPMIN], pre_pmax = sp[S_PREPMAX];
-    double pmin, pmax, y_a, y_b, lo, hi, p_, r_;
+    double pmin, pmax, y_a, y_b, lo, hi, p_, r_, lb, hb, slack;
     sw_tmono t_mono;
-    bool ok;
+    bool ok, lo_ok = false, hi_ok = false; /* lo, hi in the road by a bound (then not computed) */
     man_psi(segs, n_pre, v, &pmin, &pmax);
     t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0, pmin);
     y_a = SG(segs, n_pre, C_Y);
@@ -1490,14 +1553,35 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
     } else if (pmax <= 1e-15) {
         lo = y_b;
         hi = y_a;
-    } else if (SG(segs, n_pre, C_PSI) <= 0.0 && tmono_value(&t_mono) < SW_INF) {
-        /* psi <= 0 until its one upward zero, >= 0 after it: y falls, then rises to y_lim */
-        state_at(segs, nr, v, t_mono.val, &lo, &p_, &r_);
+    } else if (SG(segs, n_pre, C_PSI) <= 0.0 && tmono_finite(&t_mono)) {
+        /* psi <= 0 until its one upward zero, >= 0 after it: y falls, then rises to y_lim; the
+         * low point y(t_mono) is computed (t_mono's Newton search) unless a lower bound keeps
+         * it in the road with SW_Y_SLACK to spare: then the computed one is in the road too */
         hi = fmax_py(y_a, y_b);
+        lo = SW_NAN;
+        if (tmono_y_floor(&t_mono, &lb)) {
+            slack = SW_Y_SLACK * (1.0 + fabs(y_a) + fabs(lb));
+            lo_ok = lb - slack >= sp[S_YLO] - 1e-9;
+        }
+        if (!lo_ok) {
+            state_at(segs, nr, v, tmono_value(&t_mono), &lo, &p_, &r_);
+        }
     } else {
-        y_range(segs, nr, v, t0, &lo, &hi);
+        /* y's exact range (envelope, its Newton searches), unless bounds on it keep it in the
+         * road with SW_Y_SLACK to spare (man_y_bounds): then the exact range is in the road */
+        if (man_y_bounds(segs, n_pre, v, t0, &t_mono, &lb, &hb)) {
+            slack = SW_Y_SLACK * (1.0 + fabs(lb) + fabs(hb));
+            lo_ok = lb - slack >= sp[S_YLO] - 1e-9;
+            hi_ok = hb + slack <= sp[S_YHI] + 1e-9;
+        }
+        if (lo_ok && hi_ok) {
+            lo = hi = SW_NAN;
+        } else {
+            lo_ok = hi_ok = false;
+            y_range(segs, nr, v, t0, &lo, &hi);
+        }
     }
-    ok = lo >= sp[S_YLO] - 1e-9 && hi <= sp[S_YHI] + 1e-9;
+    ok = (lo_ok || lo >= sp[S_YLO] - 1e-9) && (hi_ok || hi <= sp[S_YHI] + 1e-9);
     *pk_o = fmax_py(fmax_py(fabs(pre_pmin), fabs(pre_pmax)), fmax_py(fabs(pmin), fabs(pmax)));
     *t_mono_o = t_mono;
     return ok;

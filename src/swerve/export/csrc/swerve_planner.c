@@ -1147,6 +1147,7 @@ typedef struct {
     const double *segs;  /* the Newton search's arguments */
     double v, a_, d, pa;
     int k;
+    int k0;              /* the manoeuvre's first row (T1) */
     bool known;
 } sw_tmono;
 
@@ -1160,6 +1161,7 @@ static sw_tmono tmono_known(double val)
     tm.segs = NULL;
     tm.v = tm.a_ = tm.d = tm.pa = 0.0;
     tm.k = 0;
+    tm.k0 = 0;
     tm.known = true;
     return tm;
 }
@@ -1189,6 +1191,33 @@ static bool tmono_before(sw_tmono *tm, double t)
     return t >= tmono_value(tm);
 }
 
+/* Slack of a bound on y [m] against the floating-point value the exact code computes (the
+ * computed y of eq. 16 at a point is within ~1e-13 m of the true one for |y| of tens of metres;
+ * this is 1e6 times that): a bound decides a road check only with this much to spare. */
+#define SW_Y_SLACK 1e-6
+
+/* tmono_y_floor: a lower bound (eq. 16) on y at every point of t_mono's unresolved bracket
+ * [t_k + a_, t_k + d]: psi rises there (r >= 0 in that row after a_, see man_t_mono) from pa < 0
+ * through its zero, so y' = v psi >= v pa until the zero and >= 0 after it, and y >= y(a_) -
+ * v |pa| (d - a_); false (no bound) if t_mono is already known or the numbers are not finite. */
+static bool tmono_y_floor(const sw_tmono *tm, double *lb)
+{
+    if (tm->known || !(tm->a_ <= tm->d)) {
+        return false;
+    }
+    *lb = y_seg(tm->segs, tm->k, tm->v, tm->a_) - tm->v * fabs(tm->pa) * (tm->d - tm->a_);
+    return isfinite(*lb);
+}
+
+/* tmono_drift: how far y may move against the manoeuvre's shape after its heading peak (eq.
+ * 16): psi falls over T4..T6 to ~0 (its rounding residue at the end, and the tail's constant
+ * psi), at most v (|psi_end| + 1e-12 |psi_peak|) T_CAP over a horizon of T_CAP. */
+static double tmono_drift(const sw_tmono *tm)
+{
+    return tm->v * (fabs(SG(tm->segs, tm->k0 + 6, C_PSI))
+                    + 1e-12 * fabs(SG(tm->segs, tm->k0 + 3, C_PSI))) * T_CAP;
+}
+
 /* band_misses: does the footprint's lateral band over [t1, t2] miss the polygon's [y_lo, y_hi]
  * (_band: the y range over [t1, t2] from the end values where y is monotone, t >= t_mono, with
  * the heading bound over [t1, t2] itself, else the exact envelope (eq. 16); then the test of
@@ -1201,15 +1230,43 @@ static bool band_misses(const double *segs, int n, double v, double t1, double t
                         sw_tmono *t_mono, double pm_loc, double W_e, double L_e, double y_lo,
                         double y_hi)
 {
-    double y1, y2, p_, r_, pmin, pmax, ymn, ymx, pm, half, h_max;
+    double y1, y2, p_, r_, pmin, pmax, ymn, ymx, pm, half, h_max, lb, ub, slack, h_ub;
+    /* bounds apply with a heading bound pm_loc >= 0 (not NaN) and L_e >= 0; the half width
+     * then is at most h_max = W/2 + L/2 (exactly: sin <= 1, rounding monotone), and at most h_ub
+     * = W/2 + L/2 (sin(min(pm_loc, pi/2)) + 1e-9): pm_loc bounds the band's pm (exactly where y
+     * is monotone, to rounding in the envelope), sin's rounding (< 1 ulp) and Lipschitz bound are
+     * covered by the 1e-9 */
+    bool bounds = pm_loc >= 0.0 && L_e >= 0.0;
+    if (bounds && !t_mono->known && t_mono->lo <= t1 && t1 < t_mono->hi && t1 <= t2
+        && tmono_y_floor(t_mono, &lb)) {
+        /* t1 in t_mono's bracket: whether y is monotone from t1 on needs its Newton search, but
+         * from the bracket on y falls to its low point (>= tmono_y_floor) and then rises (to
+         * within tmono_drift), so over [t1, t2] it stays within [lb, max(y(t1), y(t2))] (less,
+         * plus the drift); if that band, widened by h_max and SW_Y_SLACK, misses the polygon,
+         * either exact band (monotone ends or envelope) misses it too */
+        state_at(segs, n, v, t1, &y1, &p_, &r_);
+        state_at(segs, n, v, t2, &y2, &p_, &r_);
+        ub = fmax_py(y1, y2) + tmono_drift(t_mono);
+        lb = lb - tmono_drift(t_mono);
+        slack = SW_Y_SLACK * (1.0 + fabs(lb) + fabs(ub));
+        h_ub = 0.5 * W_e + 0.5 * L_e * (sin(fmin_py(pm_loc, 0.5 * SW_PI)) + 1e-9);
+        if (lb - h_ub - slack >= y_hi || ub + h_ub + slack <= y_lo) {
+            return true;
+        }
+    }
     if (tmono_before(t_mono, t1)) {
         state_at(segs, n, v, t1, &y1, &p_, &r_);
         state_at(segs, n, v, t2, &y2, &p_, &r_);
         ymn = fmin_py(y1, y2);
         ymx = fmax_py(y1, y2);
-        if (pm_loc == pm_loc && L_e >= 0.0) {
+        if (bounds) {
             h_max = 0.5 * W_e + 0.5 * L_e;
             if (ymn - h_max >= y_hi || ymx + h_max <= y_lo) {
+                return true;
+            }
+            slack = SW_Y_SLACK * (1.0 + fabs(ymn) + fabs(ymx));
+            h_ub = 0.5 * W_e + 0.5 * L_e * (sin(fmin_py(pm_loc, 0.5 * SW_PI)) + 1e-9);
+            if (ymn - h_ub - slack >= y_hi || ymx + h_ub + slack <= y_lo) {
                 return true;
             }
         }
@@ -1464,6 +1521,7 @@ static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin
             tm.d = d;
             tm.pa = pa;
             tm.k = k;
+            tm.k0 = k0;
             tm.known = false;
             return tm;
         }
@@ -1478,24 +1536,6 @@ static bool tmono_finite(sw_tmono *tm)
         return true;
     }
     return tmono_value(tm) < SW_INF;
-}
-
-/* Slack of a bound on y [m] against the floating-point value the exact code computes (the
- * computed y of eq. 16 at a point is within ~1e-13 m of the true one for |y| of tens of metres;
- * this is 1e6 times that): a bound decides a road check only with this much to spare. */
-#define SW_Y_SLACK 1e-6
-
-/* tmono_y_floor: a lower bound (eq. 16) on y at every point of t_mono's unresolved bracket
- * [t_k + a_, t_k + d]: psi rises there (r >= 0 in that row after a_, see man_t_mono) from pa < 0
- * through its zero, so y' = v psi >= v pa until the zero and >= 0 after it, and y >= y(a_) -
- * v |pa| (d - a_); false (no bound) if t_mono is already known or the numbers are not finite. */
-static bool tmono_y_floor(const sw_tmono *tm, double *lb)
-{
-    if (tm->known || !(tm->a_ <= tm->d)) {
-        return false;
-    }
-    *lb = y_seg(tm->segs, tm->k, tm->v, tm->a_) - tm->v * fabs(tm->pa) * (tm->d - tm->a_);
-    return isfinite(*lb);
 }
 
 /* man_y_bounds: bounds (lo_b <= min y, max y <= hi_b, eq. 16) over t >= t0 of an eq. (15)

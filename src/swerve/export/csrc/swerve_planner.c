@@ -1222,54 +1222,74 @@ static double tmono_drift(const sw_tmono *tm)
  * (_band: the y range over [t1, t2] from the end values where y is monotone, t >= t_mono, with
  * the heading bound over [t1, t2] itself, else the exact envelope (eq. 16); then the test of
  * path_clear_w: min y - half >= y_hi or max y + half <= y_lo, half = W/2 + L/2 sin(min(pm,
- * pi/2)), eq. 14)? Where y is monotone the half width is bounded before the heading range
- * (psi_minmax) is computed: sin <= 1, so half <= W/2 + L/2 =: h_max (L >= 0; rounding is
- * monotone), and min y - h_max >= y_hi or max y + h_max <= y_lo implies the test with half
- * itself; this needs a non-NaN heading bound pm_loc (pm is then not NaN either). */
+ * pi/2)), eq. 14)?
+ *
+ * Bounds decide first where they can (a heading bound pm_loc >= 0, L_e >= 0, t1 <= t2): with y1,
+ * y2 = y(t1), y(t2) and psi1, psi2 there, either exact band has min y <= min(y1, y2) and max y >=
+ * max(y1, y2) (to rounding: it evaluates y at t1 and t2) and a pm >= p = min(pm_loc,
+ * max(|psi1|, |psi2|)) (the same), pm <= pm_loc (exactly where y is monotone, to rounding in the
+ * envelope); with x - x^3/6 <= sin x <= min(x, 1) on [0, pi/2], its half width is at least h_lb
+ * = W/2 + L/2 (p - p^3/6) and at most h_ub = W/2 + L/2 min(pm_loc, 1) (less and plus 1e-9 for
+ * sin's rounding, < 1 ulp, and the rounding of p), and at most h_max = W/2 + L/2 exactly (sin
+ * <= 1, rounding monotone). Each test keeps SW_Y_SLACK to spare against the rounding of y. */
 static bool band_misses(const double *segs, int n, double v, double t1, double t2,
                         sw_tmono *t_mono, double pm_loc, double W_e, double L_e, double y_lo,
                         double y_hi)
 {
-    double y1, y2, p_, r_, pmin, pmax, ymn, ymx, pm, half, h_max, lb, ub, slack, h_ub;
-    /* bounds apply with a heading bound pm_loc >= 0 (not NaN) and L_e >= 0; the half width
-     * then is at most h_max = W/2 + L/2 (exactly: sin <= 1, rounding monotone), and at most h_ub
-     * = W/2 + L/2 (sin(min(pm_loc, pi/2)) + 1e-9): pm_loc bounds the band's pm (exactly where y
-     * is monotone, to rounding in the envelope), sin's rounding (< 1 ulp) and Lipschitz bound are
-     * covered by the 1e-9 */
-    bool bounds = pm_loc >= 0.0 && L_e >= 0.0;
-    if (bounds && !t_mono->known && t_mono->lo <= t1 && t1 < t_mono->hi && t1 <= t2
-        && tmono_y_floor(t_mono, &lb)) {
-        /* t1 in t_mono's bracket: whether y is monotone from t1 on needs its Newton search, but
-         * from the bracket on y falls to its low point (>= tmono_y_floor) and then rises (to
-         * within tmono_drift), so over [t1, t2] it stays within [lb, max(y(t1), y(t2))] (less,
-         * plus the drift); if that band, widened by h_max and SW_Y_SLACK, misses the polygon,
-         * either exact band (monotone ends or envelope) misses it too */
-        state_at(segs, n, v, t1, &y1, &p_, &r_);
-        state_at(segs, n, v, t2, &y2, &p_, &r_);
-        ub = fmax_py(y1, y2) + tmono_drift(t_mono);
-        lb = lb - tmono_drift(t_mono);
-        slack = SW_Y_SLACK * (1.0 + fabs(lb) + fabs(ub));
-        h_ub = 0.5 * W_e + 0.5 * L_e * (sin(fmin_py(pm_loc, 0.5 * SW_PI)) + 1e-9);
-        if (lb - h_ub - slack >= y_hi || ub + h_ub + slack <= y_lo) {
+    double y1, y2, p1, p2, r_, pmin, pmax, ymn, ymx, pm, half, lb, ub, slack, h_ub, h_lb;
+    bool bounds = pm_loc >= 0.0 && L_e >= 0.0 && t1 <= t2;
+    bool in_bracket = !t_mono->known && t_mono->lo <= t1 && t1 < t_mono->hi;
+    bool mono;
+    if (!bounds) {
+        if (tmono_before(t_mono, t1)) {
+            state_at(segs, n, v, t1, &y1, &p1, &r_);
+            state_at(segs, n, v, t2, &y2, &p2, &r_);
+            ymn = fmin_py(y1, y2);
+            ymx = fmax_py(y1, y2);
+            psi_minmax(segs, n, v, t1, t2, &pmin, &pmax);
+            pm = fmin_py(pm_loc, fmax_py(fabs(pmin), fabs(pmax)));
+        } else {
+            envelope(segs, n, v, t1, t2, &ymn, &ymx, &pm);
+        }
+        half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pm, 0.5 * SW_PI));
+        return ymn - half >= y_hi || ymx + half <= y_lo;
+    }
+    state_at(segs, n, v, t1, &y1, &p1, &r_);
+    state_at(segs, n, v, t2, &y2, &p2, &r_);
+    ymn = fmin_py(y1, y2);
+    ymx = fmax_py(y1, y2);
+    slack = SW_Y_SLACK * (1.0 + fabs(ymn) + fabs(ymx));
+    mono = !in_bracket && tmono_before(t_mono, t1); /* known without the Newton search */
+    if (mono) { /* the exact band's y range is [ymn, ymx]: a miss by h_max, exactly, or h_ub */
+        if (ymn - (0.5 * W_e + 0.5 * L_e) >= y_hi || ymx + (0.5 * W_e + 0.5 * L_e) <= y_lo) {
+            return true;
+        }
+        h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm_loc, 1.0) + 1e-9);
+        if (ymn - h_ub - slack >= y_hi || ymx + h_ub + slack <= y_lo) {
             return true;
         }
     }
-    if (tmono_before(t_mono, t1)) {
-        state_at(segs, n, v, t1, &y1, &p_, &r_);
-        state_at(segs, n, v, t2, &y2, &p_, &r_);
-        ymn = fmin_py(y1, y2);
-        ymx = fmax_py(y1, y2);
-        if (bounds) {
-            h_max = 0.5 * W_e + 0.5 * L_e;
-            if (ymn - h_max >= y_hi || ymx + h_max <= y_lo) {
-                return true;
-            }
-            slack = SW_Y_SLACK * (1.0 + fabs(ymn) + fabs(ymx));
-            h_ub = 0.5 * W_e + 0.5 * L_e * (sin(fmin_py(pm_loc, 0.5 * SW_PI)) + 1e-9);
-            if (ymn - h_ub - slack >= y_hi || ymx + h_ub + slack <= y_lo) {
-                return true;
-            }
+    /* the polygon overlaps the band of the end values widened by h_lb: no miss */
+    pm = fmin_py(fmax_py(fmin_py(pm_loc, fmax_py(fabs(p1), fabs(p2))) - 1e-12, 0.0), 0.5 * SW_PI);
+    h_lb = 0.5 * W_e + 0.5 * L_e * (pm - pm * pm * pm / 6.0 - 1e-9) - 1e-9 * (W_e + L_e);
+    if (ymn - h_lb + slack < y_hi && ymx + h_lb - slack > y_lo) {
+        return false;
+    }
+    if (in_bracket && tmono_y_floor(t_mono, &lb)) {
+        /* t1 in t_mono's bracket: whether y is monotone from t1 on needs its Newton search, but
+         * from the bracket on y falls to its low point (>= tmono_y_floor) and then rises (to
+         * within tmono_drift), so over [t1, t2] it stays within [lb, max(y1, y2)] (less, plus
+         * the drift): if that band widened by h_ub misses the polygon, either exact band
+         * misses it too */
+        h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm_loc, 1.0) + 1e-9);
+        ub = ymx + tmono_drift(t_mono);
+        lb = lb - tmono_drift(t_mono);
+        if (lb - h_ub - SW_Y_SLACK * (1.0 + fabs(lb) + fabs(ub)) >= y_hi
+            || ub + h_ub + SW_Y_SLACK * (1.0 + fabs(lb) + fabs(ub)) <= y_lo) {
+            return true;
         }
+    }
+    if (mono || tmono_before(t_mono, t1)) {
         psi_minmax(segs, n, v, t1, t2, &pmin, &pmax);
         pm = fmin_py(pm_loc, fmax_py(fabs(pmin), fabs(pmax)));
     } else {

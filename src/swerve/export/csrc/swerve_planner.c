@@ -344,7 +344,7 @@ static void memo_use(swerve_solve_memo *mm, double y0, double psi0, double r0, d
 {
     double key[7];
     int i;
-    bool same = mm->have != 0;
+    bool same = mm->have != 0 && same_bits(mm->key[4], T); /* the period first: it varies most */
     key[0] = y0; key[1] = psi0; key[2] = r0; key[3] = v; key[4] = T; key[5] = R1; key[6] = R2;
     for (i = 0; i < 7 && same; i++) {
         same = same_bits(mm->key[i], key[i]);

@@ -3,8 +3,10 @@
 ``swerve_planner.h`` / ``swerve_planner.c`` are static sources shipped with the package
 (``swerve/export/csrc``): a function-for-function translation of the numba kernels
 ``swerve.planning.kernels.plan_kernel`` and ``steer_point_kernel``, the same operations in the
-same order, so that a plan agrees with the Python one to rounding (bit for bit on the tests'
-10 000 plans, ``tests/export/test_c_planner.py``). The C takes the same packed rows
+same order (less what need not be computed again, and a few tests decided by bounds that clear
+them with room to spare: the file comment of ``swerve_planner.c``), so that a plan agrees with
+the Python one to rounding (bit for bit on the tests' 10 000 plans,
+``tests/export/test_c_planner.py``). The C takes the same packed rows
 (``EgoState._row``, ``RoadLimits._row``, ``PlannerConfig._row``: friction, T_min, T_r, the car's
 size and the limits are its run-time configuration) and writes the same output vector; its
 buffers are sized at compile time (``SWERVE_MAX_OBSTACLES``, ``SWERVE_MAX_PREFIX``) and more

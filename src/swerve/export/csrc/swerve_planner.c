@@ -7,6 +7,15 @@
  * Python's: the first argument unless the second compares strictly beyond it, so NaN handling
  * is the same), so that a plan agrees with the numba one to rounding.
  *
+ * Speed without another answer (`swerve bench plan --impl c`): what does not change is not
+ * computed again (a solve's target-free part for the same period, swerve_solve_memo; one sin and
+ * cos per point; a polygon's edges only once a footprint reaches it), a value is computed only
+ * when a test needs it (t_mono's Newton search, sw_tmono), and a few tests are decided first by
+ * bounds that clear them with SW_Y_SLACK (1e-6 m) to spare against rounding (the computed y is
+ * within ~1e-13 m of the true one), the exact value otherwise (judge's road check,
+ * band_misses): every decision, and so every output, is the original's (bit for bit on the tests'
+ * cases).
+ *
  * Frame (relative): t = 0 is the planning instant, s = 0 the ego front bumper at t = 0, y
  * lateral (left +); the ego footprint centre is at (v t - L/2, y(t)), heading psi(t) relative to
  * the road (small-angle Frenet model of eq. 16): psi' = v (rho - kappa), y' = v psi. A path is a

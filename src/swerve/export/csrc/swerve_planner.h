@@ -2,10 +2,11 @@
  * the closed-form manoeuvre of eq. 15-16, Algorithm 1, braking) as dependency-free C99.
  *
  * A faithful translation of swerve's numba kernels swerve.planning.kernels.plan_kernel and
- * steer_point_kernel: the same operations in the same order, so that a plan agrees with the
- * Python one to rounding (tests/export/test_c_planner.py). Shipped with swerve (`swerve export
- * c` writes it); do not edit one side without the other: the layout constants below are
- * checked against the Python ones (swerve.export.c_planner.layout_mismatches).
+ * steer_point_kernel: the same operations in the same order (less what need not be computed
+ * again, and tests that bounds decide with room to spare: swerve_planner.c), so that a plan
+ * agrees with the Python one to rounding (tests/export/test_c_planner.py). Shipped with swerve
+ * (`swerve export c` writes it); do not edit one side without the other: the layout constants
+ * below are checked against the Python ones (swerve.export.c_planner.layout_mismatches).
  *
  * C99; only <math.h>, <stdint.h>, <stdbool.h>, <stddef.h>; no heap, no recursion, no I/O, no
  * state at file scope: every buffer is a member of the caller's swerve_planner_work, sized at

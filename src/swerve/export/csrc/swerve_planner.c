@@ -339,7 +339,8 @@ static void quad_roots_ab(double f0, double A, double B, double h, double target
     *r2 = x1;
 }
 
-/* same_bits: a and b are the same double (== and the same sign of zero; NaN never). */
+/* same_bits: a and b are the same double (== and the same sign of zero; NaN never): the
+ * memo's key test (eq. 15-16's inputs). */
 static bool same_bits(double a, double b)
 {
     return a == b && (signbit(a) != 0) == (signbit(b) != 0);
@@ -1160,7 +1161,7 @@ typedef struct {
     bool known;
 } sw_tmono;
 
-/* A known t_mono (no search). */
+/* A known t_mono (eq. 16's time from which psi >= 0; no search). */
 static sw_tmono tmono_known(double val)
 {
     sw_tmono tm;
@@ -1558,7 +1559,8 @@ static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin
     return tmono_known(SW_INF);
 }
 
-/* tmono_finite: t_mono < inf, from the bracket where it decides (t_mono <= hi < inf). */
+/* tmono_finite: t_mono < inf (psi of eq. 16 has its upward zero), from the bracket where it
+ * decides (t_mono <= hi < inf). */
 static bool tmono_finite(sw_tmono *tm)
 {
     if (!tm->known && tm->lo <= tm->hi && tm->hi < SW_INF) {

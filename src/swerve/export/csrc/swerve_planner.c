@@ -107,13 +107,13 @@ static double cube(double x)
 
 /* ================================================================== segments.py */
 
-/* seg_integrals: (int r, double int r) over [0, tau] for r = a sin(w t) + b cos(w t) + c
- * (docs/paper.md: the closed form of eq. 16). */
 static inline void seg_integrals_sc(double a, double b, double c, double w, double tau,
                                     double s, double co, double *i1, double *i2);
 
+/* seg_integrals: (int r, double int r) over [0, tau] for r = a sin(w t) + b cos(w t) + c
+ * (docs/paper.md: the closed form of eq. 16). */
 static inline void seg_integrals(double a, double b, double c, double w, double tau, double *i1,
-                          double *i2)
+                                 double *i2)
 {
     if (w == 0.0) {
         *i1 = c * tau;
@@ -174,8 +174,8 @@ static inline int locate(const double *segs, int n, double t)
 }
 
 /* state_at: (y, psi, r) of a path at time t, closed form (eq. 16, small angle). */
-static inline void state_at(const double *segs, int n, double v, double t, double *y, double *psi,
-                     double *r)
+static inline void state_at(const double *segs, int n, double v, double t, double *y,
+                            double *psi, double *r)
 {
     int k = locate(segs, n, t);
     double tau = t - SG(segs, k, C_T);
@@ -203,7 +203,7 @@ static inline void state_at(const double *segs, int n, double v, double t, doubl
  * (relative): the closed form of its six segments (docs/paper.md; T5 carries -rho2, misprint
  * 1). */
 static inline void end_state(double y0, double psi0, double r0, double v, double T, double r1,
-                      double r2, double T12, double T22, double *y_end, double *psi_end)
+                             double r2, double T12, double T22, double *y_end, double *psi_end)
 {
     double q = 0.25 * T;
     double iw = T / SW_2PI;
@@ -234,8 +234,8 @@ static inline void end_state(double y0, double psi0, double r0, double v, double
 }
 
 /* _put: write row k of a segment table. */
-static inline void put_row(double *segs, int k, double t, double d, double a, double b, double c,
-                    double w, double psi, double y)
+static inline void put_row(double *segs, int k, double t, double d, double a, double b,
+                           double c, double w, double psi, double y)
 {
     SG(segs, k, C_T) = t;
     SG(segs, k, C_D) = d;

@@ -7,6 +7,15 @@
  * Python's: the first argument unless the second compares strictly beyond it, so NaN handling
  * is the same), so that a plan agrees with the numba one to rounding.
  *
+ * Speed without another answer (`swerve bench plan --impl c`): what does not change is not
+ * computed again (a solve's target-free part for the same period, swerve_solve_memo; one sin and
+ * cos per point; a polygon's edges only once a footprint reaches it), a value is computed only
+ * when a test needs it (t_mono's Newton search, sw_tmono), and a few tests are decided first by
+ * bounds that clear them with SW_Y_SLACK (1e-6 m) to spare against rounding (the computed y is
+ * within ~1e-13 m of the true one), the exact value otherwise (judge's road check,
+ * band_misses): every decision, and so every output, is the original's (bit for bit on the tests'
+ * cases).
+ *
  * Frame (relative): t = 0 is the planning instant, s = 0 the ego front bumper at t = 0, y
  * lateral (left +); the ego footprint centre is at (v t - L/2, y(t)), heading psi(t) relative to
  * the road (small-angle Frenet model of eq. 16): psi' = v (rho - kappa), y' = v psi. A path is a
@@ -98,26 +107,53 @@ static double cube(double x)
 
 /* ================================================================== segments.py */
 
+static inline void seg_integrals_sc(double a, double b, double c, double w, double tau,
+                                    double s, double co, double *i1, double *i2);
+
 /* seg_integrals: (int r, double int r) over [0, tau] for r = a sin(w t) + b cos(w t) + c
  * (docs/paper.md: the closed form of eq. 16). */
-static void seg_integrals(double a, double b, double c, double w, double tau, double *i1,
-                          double *i2)
+static inline void seg_integrals(double a, double b, double c, double w, double tau, double *i1,
+                                 double *i2)
 {
-    double s, co, iw;
     if (w == 0.0) {
         *i1 = c * tau;
         *i2 = 0.5 * c * tau * tau;
         return;
     }
-    s = sin(w * tau);
-    co = cos(w * tau);
-    iw = 1.0 / w;
+    seg_integrals_sc(a, b, c, w, tau, sin(w * tau), cos(w * tau), i1, i2);
+}
+
+/* seg_integrals_sc: seg_integrals of a sinusoid row (w != 0) given s = sin(w tau), co =
+ * cos(w tau), so that a caller that also needs r at tau (eq. 15) computes them once. */
+static inline void seg_integrals_sc(double a, double b, double c, double w, double tau,
+                                    double s, double co, double *i1, double *i2)
+{
+    double iw = 1.0 / w;
     *i1 = (a * (1.0 - co) + b * s) * iw + c * tau;
     *i2 = a * (tau - s * iw) * iw + b * (1.0 - co) * iw * iw + 0.5 * c * tau * tau;
 }
 
+/* seg_psi_r: (psi, r) at tau into a row (psi_k its start heading; eq. 15-16) with one sin and
+ * one cos: the values psi_seg and seg_r give. */
+static inline void seg_psi_r(double a, double b, double c, double w, double psi_k, double v,
+                             double tau, double *psi, double *r)
+{
+    double i1, i2, s, co;
+    if (w == 0.0) {
+        i1 = c * tau;
+        *psi = psi_k + v * i1;
+        *r = c;
+        return;
+    }
+    s = sin(w * tau);
+    co = cos(w * tau);
+    seg_integrals_sc(a, b, c, w, tau, s, co, &i1, &i2);
+    *psi = psi_k + v * i1;
+    *r = a * s + b * co + c;
+}
+
 /* seg_r: relative curvature of a segment at tau (the sinusoidal curvature of eq. 15). */
-static double seg_r(double a, double b, double c, double w, double tau)
+static inline double seg_r(double a, double b, double c, double w, double tau)
 {
     if (w == 0.0) {
         return c;
@@ -126,7 +162,7 @@ static double seg_r(double a, double b, double c, double w, double tau)
 }
 
 /* locate: index of the segment holding t (the first one for t < 0, the tail past the end). */
-static int locate(const double *segs, int n, double t)
+static inline int locate(const double *segs, int n, double t)
 {
     int k;
     for (k = 0; k < n - 1; k++) {
@@ -138,8 +174,8 @@ static int locate(const double *segs, int n, double t)
 }
 
 /* state_at: (y, psi, r) of a path at time t, closed form (eq. 16, small angle). */
-static void state_at(const double *segs, int n, double v, double t, double *y, double *psi,
-                     double *r)
+static inline void state_at(const double *segs, int n, double v, double t, double *y,
+                            double *psi, double *r)
 {
     int k = locate(segs, n, t);
     double tau = t - SG(segs, k, C_T);
@@ -147,19 +183,27 @@ static void state_at(const double *segs, int n, double v, double t, double *y, d
     double b = SG(segs, k, C_B);
     double c = SG(segs, k, C_C);
     double w = SG(segs, k, C_W);
-    double i1, i2, psi_k;
-    seg_integrals(a, b, c, w, tau, &i1, &i2);
+    double i1, i2, psi_k, s, co;
+    if (w == 0.0) {
+        i1 = c * tau;
+        i2 = 0.5 * c * tau * tau;
+        *r = c;
+    } else { /* one sin and one cos for the integrals and r (seg_integrals, seg_r) */
+        s = sin(w * tau);
+        co = cos(w * tau);
+        seg_integrals_sc(a, b, c, w, tau, s, co, &i1, &i2);
+        *r = a * s + b * co + c;
+    }
     psi_k = SG(segs, k, C_PSI);
     *y = SG(segs, k, C_Y) + v * psi_k * tau + v * v * i2;
     *psi = psi_k + v * i1;
-    *r = seg_r(a, b, c, w, tau);
 }
 
 /* end_state: (y, psi) at the end of the eq. (15) manoeuvre, first quarter rho0 -> rho1
  * (relative): the closed form of its six segments (docs/paper.md; T5 carries -rho2, misprint
  * 1). */
-static void end_state(double y0, double psi0, double r0, double v, double T, double r1,
-                      double r2, double T12, double T22, double *y_end, double *psi_end)
+static inline void end_state(double y0, double psi0, double r0, double v, double T, double r1,
+                             double r2, double T12, double T22, double *y_end, double *psi_end)
 {
     double q = 0.25 * T;
     double iw = T / SW_2PI;
@@ -190,8 +234,8 @@ static void end_state(double y0, double psi0, double r0, double v, double T, dou
 }
 
 /* _put: write row k of a segment table. */
-static void put_row(double *segs, int k, double t, double d, double a, double b, double c,
-                    double w, double psi, double y)
+static inline void put_row(double *segs, int k, double t, double d, double a, double b,
+                           double c, double w, double psi, double y)
 {
     SG(segs, k, C_T) = t;
     SG(segs, k, C_D) = d;
@@ -201,6 +245,27 @@ static void put_row(double *segs, int k, double t, double d, double a, double b,
     SG(segs, k, C_W) = w;
     SG(segs, k, C_PSI) = psi;
     SG(segs, k, C_Y) = y;
+}
+
+/* fill_row: row n + j of fill_maneuver (eq. 15: curvature a sin(w tau) + b cos(w tau) + c over
+ * [0, d]) at (t, psi, y), then (t, psi, y) advanced to its end (eq. 16; a quarter wave, ww > 0,
+ * ends at sin = 1, cos = 0). */
+static inline void fill_row(double *segs, int k, double d, double a, double b, double c,
+                            double ww, double v, double q, double iw, double *t, double *p,
+                            double *y)
+{
+    double i1, i2;
+    put_row(segs, k, *t, d, a, b, c, ww, *p, *y);
+    if (ww > 0.0) { /* quarter wave: sin = 1, cos = 0 */
+        i1 = (a + b) * iw + c * q;
+        i2 = a * (q - iw) * iw + b * iw * iw + 0.5 * c * q * q;
+    } else {
+        i1 = c * d;
+        i2 = 0.5 * c * d * d;
+    }
+    *y = *y + v * *p * d + v * v * i2;
+    *p = *p + v * i1;
+    *t += d;
 }
 
 /* fill_maneuver: append T1..T6 of eq. (15) and the tail at t0; return the new row count. */
@@ -213,34 +278,12 @@ static int fill_maneuver(double *segs, int n, double t0, double y0, double psi0,
     double t = t0;
     double y = y0;
     double p = psi0;
-    double d, a, b, c, ww, i1, i2;
-    int j;
-    for (j = 0; j < 6; j++) {
-        if (j == 0) {
-            d = q; a = r1 - r0; b = 0.0; c = r0; ww = w;
-        } else if (j == 1) {
-            d = T12; a = 0.0; b = 0.0; c = r1; ww = 0.0;
-        } else if (j == 2) {
-            d = q; a = 0.0; b = r1; c = 0.0; ww = w;
-        } else if (j == 3) {
-            d = q; a = -r2; b = 0.0; c = 0.0; ww = w;
-        } else if (j == 4) {
-            d = T22; a = 0.0; b = 0.0; c = -r2; ww = 0.0;
-        } else {
-            d = q; a = 0.0; b = -r2; c = 0.0; ww = w;
-        }
-        put_row(segs, n + j, t, d, a, b, c, ww, p, y);
-        if (ww > 0.0) { /* quarter wave: sin = 1, cos = 0 */
-            i1 = (a + b) * iw + c * q;
-            i2 = a * (q - iw) * iw + b * iw * iw + 0.5 * c * q * q;
-        } else {
-            i1 = c * d;
-            i2 = 0.5 * c * d * d;
-        }
-        y = y + v * p * d + v * v * i2;
-        p = p + v * i1;
-        t += d;
-    }
+    fill_row(segs, n, q, r1 - r0, 0.0, r0, w, v, q, iw, &t, &p, &y);     /* T1: rho0 -> rho1 */
+    fill_row(segs, n + 1, T12, 0.0, 0.0, r1, 0.0, v, q, iw, &t, &p, &y); /* T2: rho1 */
+    fill_row(segs, n + 2, q, 0.0, r1, 0.0, w, v, q, iw, &t, &p, &y);     /* T3: rho1 -> 0 */
+    fill_row(segs, n + 3, q, -r2, 0.0, 0.0, w, v, q, iw, &t, &p, &y);    /* T4: 0 -> -rho2 */
+    fill_row(segs, n + 4, T22, 0.0, 0.0, -r2, 0.0, v, q, iw, &t, &p, &y); /* T5: -rho2 */
+    fill_row(segs, n + 5, q, 0.0, -r2, 0.0, w, v, q, iw, &t, &p, &y);    /* T6: -rho2 -> 0 */
     put_row(segs, n + 6, t, SW_INF, 0.0, 0.0, 0.0, 0.0, p, y);
     return n + 7;
 }
@@ -248,12 +291,13 @@ static int fill_maneuver(double *segs, int n, double t0, double y0, double psi0,
 /* ================================================================== closed_form.py */
 
 /* _quad_roots: roots (ascending, NaN if absent) of the quadratic through (0,f0), (h,f1),
- * (2h,f2) = target (the y_end(T12) / y_end(T22) curves of cases 1 and 2, eq. 15-16). */
-static void quad_roots(double f0, double f1, double f2, double h, double target, double *r1,
-                       double *r2)
+ * (2h,f2) = target (the y_end(T12) / y_end(T22) curves of cases 1 and 2, eq. 15-16), given its
+ * coefficients A = (f2 - 2 f1 + f0) / (2 h^2) (of x^2) and B = (4 f1 - 3 f0 - f2) / (2 h) (of
+ * x), which do not depend on the target (a solve of the same curve for another target reuses
+ * them: swerve_solve_memo). */
+static void quad_roots_ab(double f0, double A, double B, double h, double target, double *r1,
+                          double *r2)
 {
-    double A = (f2 - 2.0 * f1 + f0) / (2.0 * h * h);
-    double B = (4.0 * f1 - 3.0 * f0 - f2) / (2.0 * h);
     double C = f0 - target;
     double scale = fabs(B) * h + fabs(C) + fabs(A) * h * h;
     double disc, sq, qq, x1, x2;
@@ -295,20 +339,55 @@ static void quad_roots(double f0, double f1, double f2, double h, double target,
     *r2 = x1;
 }
 
+/* same_bits: a and b are the same double (== and the same sign of zero; NaN never): the
+ * memo's key test (eq. 15-16's inputs). */
+static bool same_bits(double a, double b)
+{
+    return a == b && (signbit(a) != 0) == (signbit(b) != 0);
+}
+
+/* memo_use: make mm the memo of the solve (eq. 15-16) of (y0, psi0, r0, v, T, R1, R2): kept if
+ * it already is (the same inputs bit for bit: what it holds is what the cases would compute
+ * again), else emptied and keyed anew. */
+static void memo_use(swerve_solve_memo *mm, double y0, double psi0, double r0, double v,
+                     double T, double R1, double R2)
+{
+    double key[7];
+    int i;
+    bool same = mm->have != 0 && same_bits(mm->key[4], T); /* the period first: it varies most */
+    key[0] = y0; key[1] = psi0; key[2] = r0; key[3] = v; key[4] = T; key[5] = R1; key[6] = R2;
+    for (i = 0; i < 7 && same; i++) {
+        same = same_bits(mm->key[i], key[i]);
+    }
+    if (!same) {
+        for (i = 0; i < 7; i++) {
+            mm->key[i] = key[i];
+        }
+        mm->have = 1;
+    }
+}
+
 /* case3: case 3 of eq. (15)-(16) (no plateau): psi_end, y_end are affine in (rho1, rho2), a
  * 2x2 linear solve; (rho1, rho2), NaN if singular. */
 static void case3(double y0, double psi0, double r0, double v, double T, double y_lim,
-                  double *o1, double *o2)
+                  swerve_solve_memo *mm, double *o1, double *o2)
 {
     double y00, p00, y10, p10, y01, p01, a11, a12, a21, a22, det, b1, b2;
-    end_state(y0, psi0, r0, v, T, 0.0, 0.0, 0.0, 0.0, &y00, &p00);
-    end_state(y0, psi0, r0, v, T, 1.0, 0.0, 0.0, 0.0, &y10, &p10);
-    end_state(y0, psi0, r0, v, T, 0.0, 1.0, 0.0, 0.0, &y01, &p01);
-    a11 = p10 - p00;
-    a12 = p01 - p00;
-    a21 = y10 - y00;
-    a22 = y01 - y00;
-    det = a11 * a22 - a12 * a21;
+    double *c = mm->c3;
+    if (!(mm->have & 2)) { /* the target-free part (memo: y00, p00, a11, a12, a21, a22, det) */
+        end_state(y0, psi0, r0, v, T, 0.0, 0.0, 0.0, 0.0, &y00, &p00);
+        end_state(y0, psi0, r0, v, T, 1.0, 0.0, 0.0, 0.0, &y10, &p10);
+        end_state(y0, psi0, r0, v, T, 0.0, 1.0, 0.0, 0.0, &y01, &p01);
+        a11 = p10 - p00;
+        a12 = p01 - p00;
+        a21 = y10 - y00;
+        a22 = y01 - y00;
+        c[0] = y00; c[1] = p00; c[2] = a11; c[3] = a12; c[4] = a21; c[5] = a22;
+        c[6] = a11 * a22 - a12 * a21;
+        mm->have |= 2;
+    }
+    y00 = c[0]; p00 = c[1]; a11 = c[2]; a12 = c[3]; a21 = c[4]; a22 = c[5];
+    det = c[6];
     if (det == 0.0) {
         *o1 = SW_NAN;
         *o2 = SW_NAN;
@@ -323,22 +402,31 @@ static void case3(double y0, double psi0, double r0, double v, double T, double 
 /* case1: case 1 of eq. (15)-(16) (both plateaus): rho1 = R1, rho2 = R2; the heading fixes
  * T22(T12) and y_end is quadratic in T12; (T12, T22), NaN if none. */
 static void case1(double y0, double psi0, double r0, double v, double T, double y_lim,
-                  double R1, double R2, double *o1, double *o2)
+                  double R1, double R2, swerve_solve_memo *mm, double *o1, double *o2)
 {
     double p0, f0, f1, f2, xs[2], dummy, x, t22;
+    double *c = mm->c1;
     int i;
     *o1 = SW_NAN;
     *o2 = SW_NAN;
     if (R1 <= 0.0 || R2 <= 0.0) {
         return;
     }
-    end_state(y0, psi0, r0, v, T, R1, R2, 0.0, 0.0, &dummy, &p0);
-    /* psi_end = p0 + v R1 T12 - v R2 T22 = 0 */
-    end_state(y0, psi0, r0, v, T, R1, R2, 0.0, p0 / (v * R2), &f0, &dummy);
-    end_state(y0, psi0, r0, v, T, R1, R2, T, (p0 + v * R1 * T) / (v * R2), &f1, &dummy);
-    end_state(y0, psi0, r0, v, T, R1, R2, 2.0 * T, (p0 + 2.0 * v * R1 * T) / (v * R2), &f2,
-              &dummy);
-    quad_roots(f0, f1, f2, T, y_lim, &xs[0], &xs[1]);
+    if (!(mm->have & 16)) { /* the target-free part (memo: p0, f0, A, B of quad_roots) */
+        end_state(y0, psi0, r0, v, T, R1, R2, 0.0, 0.0, &dummy, &p0);
+        /* psi_end = p0 + v R1 T12 - v R2 T22 = 0 */
+        end_state(y0, psi0, r0, v, T, R1, R2, 0.0, p0 / (v * R2), &f0, &dummy);
+        end_state(y0, psi0, r0, v, T, R1, R2, T, (p0 + v * R1 * T) / (v * R2), &f1, &dummy);
+        end_state(y0, psi0, r0, v, T, R1, R2, 2.0 * T, (p0 + 2.0 * v * R1 * T) / (v * R2), &f2,
+                  &dummy);
+        c[0] = p0;
+        c[1] = f0;
+        c[2] = (f2 - 2.0 * f1 + f0) / (2.0 * T * T);
+        c[3] = (4.0 * f1 - 3.0 * f0 - f2) / (2.0 * T);
+        mm->have |= 16;
+    }
+    p0 = c[0];
+    quad_roots_ab(c[1], c[2], c[3], T, y_lim, &xs[0], &xs[1]);
     for (i = 0; i < 2; i++) {
         x = xs[i];
         if (x == x && x >= -1e-12 * T) {
@@ -356,23 +444,34 @@ static void case1(double y0, double psi0, double r0, double v, double T, double 
 /* case2a: case 2 of eq. (15)-(16) with the first plateau: rho1 = R1, T22 = 0; unknowns
  * (T12, rho2), NaN if none. */
 static void case2a(double y0, double psi0, double r0, double v, double T, double y_lim,
-                   double R1, double R2, double *o1, double *o2)
+                   double R1, double R2, swerve_solve_memo *mm, double *o1, double *o2)
 {
     double pa, pb, d, f0, f1, f2, xs[2], dummy, tol, x, rho2;
+    double *c = mm->c2a;
     int i;
     *o1 = SW_NAN;
     *o2 = SW_NAN;
     if (R1 <= 0.0) {
         return;
     }
-    end_state(y0, psi0, r0, v, T, R1, 0.0, 0.0, 0.0, &dummy, &pa);
-    end_state(y0, psi0, r0, v, T, R1, 1.0, 0.0, 0.0, &dummy, &pb);
-    d = pb - pa; /* d psi_end / d rho2 (= -v T/pi) */
-    end_state(y0, psi0, r0, v, T, R1, -pa / d, 0.0, 0.0, &f0, &dummy);
-    end_state(y0, psi0, r0, v, T, R1, -(pa + v * R1 * T) / d, T, 0.0, &f1, &dummy);
-    end_state(y0, psi0, r0, v, T, R1, -(pa + 2.0 * v * R1 * T) / d, 2.0 * T, 0.0, &f2,
-              &dummy);
-    quad_roots(f0, f1, f2, T, y_lim, &xs[0], &xs[1]);
+    if (!(mm->have & 4)) { /* the target-free part (memo: pa, d, f0, A, B of quad_roots) */
+        end_state(y0, psi0, r0, v, T, R1, 0.0, 0.0, 0.0, &dummy, &pa);
+        end_state(y0, psi0, r0, v, T, R1, 1.0, 0.0, 0.0, &dummy, &pb);
+        d = pb - pa; /* d psi_end / d rho2 (= -v T/pi) */
+        end_state(y0, psi0, r0, v, T, R1, -pa / d, 0.0, 0.0, &f0, &dummy);
+        end_state(y0, psi0, r0, v, T, R1, -(pa + v * R1 * T) / d, T, 0.0, &f1, &dummy);
+        end_state(y0, psi0, r0, v, T, R1, -(pa + 2.0 * v * R1 * T) / d, 2.0 * T, 0.0, &f2,
+                  &dummy);
+        c[0] = pa;
+        c[1] = d;
+        c[2] = f0;
+        c[3] = (f2 - 2.0 * f1 + f0) / (2.0 * T * T);
+        c[4] = (4.0 * f1 - 3.0 * f0 - f2) / (2.0 * T);
+        mm->have |= 4;
+    }
+    pa = c[0];
+    d = c[1];
+    quad_roots_ab(c[2], c[3], c[4], T, y_lim, &xs[0], &xs[1]);
     tol = 1e-12 * (fabs(R1) + fabs(R2));
     for (i = 0; i < 2; i++) {
         x = xs[i];
@@ -391,23 +490,34 @@ static void case2a(double y0, double psi0, double r0, double v, double T, double
 /* case2b: case 2 of eq. (15)-(16) with the second plateau: rho2 = R2, T12 = 0; unknowns
  * (rho1, T22), NaN if none. */
 static void case2b(double y0, double psi0, double r0, double v, double T, double y_lim,
-                   double R1, double R2, double *o1, double *o2)
+                   double R1, double R2, swerve_solve_memo *mm, double *o1, double *o2)
 {
     double pa, pb, d, f0, f1, f2, xs[2], dummy, tol, x, rho1;
+    double *c = mm->c2b;
     int i;
     *o1 = SW_NAN;
     *o2 = SW_NAN;
     if (R2 <= 0.0) {
         return;
     }
-    end_state(y0, psi0, r0, v, T, 0.0, R2, 0.0, 0.0, &dummy, &pa);
-    end_state(y0, psi0, r0, v, T, 1.0, R2, 0.0, 0.0, &dummy, &pb);
-    d = pb - pa; /* d psi_end / d rho1 */
-    end_state(y0, psi0, r0, v, T, -pa / d, R2, 0.0, 0.0, &f0, &dummy);
-    end_state(y0, psi0, r0, v, T, -(pa - v * R2 * T) / d, R2, 0.0, T, &f1, &dummy);
-    end_state(y0, psi0, r0, v, T, -(pa - 2.0 * v * R2 * T) / d, R2, 0.0, 2.0 * T, &f2,
-              &dummy);
-    quad_roots(f0, f1, f2, T, y_lim, &xs[0], &xs[1]);
+    if (!(mm->have & 8)) { /* the target-free part (memo: pa, d, f0, A, B of quad_roots) */
+        end_state(y0, psi0, r0, v, T, 0.0, R2, 0.0, 0.0, &dummy, &pa);
+        end_state(y0, psi0, r0, v, T, 1.0, R2, 0.0, 0.0, &dummy, &pb);
+        d = pb - pa; /* d psi_end / d rho1 */
+        end_state(y0, psi0, r0, v, T, -pa / d, R2, 0.0, 0.0, &f0, &dummy);
+        end_state(y0, psi0, r0, v, T, -(pa - v * R2 * T) / d, R2, 0.0, T, &f1, &dummy);
+        end_state(y0, psi0, r0, v, T, -(pa - 2.0 * v * R2 * T) / d, R2, 0.0, 2.0 * T, &f2,
+                  &dummy);
+        c[0] = pa;
+        c[1] = d;
+        c[2] = f0;
+        c[3] = (f2 - 2.0 * f1 + f0) / (2.0 * T * T);
+        c[4] = (4.0 * f1 - 3.0 * f0 - f2) / (2.0 * T);
+        mm->have |= 8;
+    }
+    pa = c[0];
+    d = c[1];
+    quad_roots_ab(c[2], c[3], c[4], T, y_lim, &xs[0], &xs[1]);
     tol = 1e-12 * (fabs(R1) + fabs(R2));
     for (i = 0; i < 2; i++) {
         x = xs[i];
@@ -427,15 +537,16 @@ static void case2b(double y0, double psi0, double r0, double v, double T, double
  * paper_order false: case 3, then 2, then 1 (the signs and limits of each solution decide);
  * true: the paper's order 1, 2, 3 (the same answer). */
 static int solve(double y0, double psi0, double r0, double v, double T, double y_lim,
-                 double R1, double R2, bool paper_order, double *r1o, double *r2o,
-                 double *t12o, double *t22o)
+                 double R1, double R2, bool paper_order, swerve_solve_memo *mm, double *r1o,
+                 double *r2o, double *t12o, double *t22o)
 {
     double tol = 1e-12 * (fabs(R1) + fabs(R2));
     double r1, r2, t12, t22;
     bool first_a;
     int variant;
+    memo_use(mm, y0, psi0, r0, v, T, R1, R2);
     if (paper_order) {
-        case1(y0, psi0, r0, v, T, y_lim, R1, R2, &t12, &t22);
+        case1(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &t12, &t22);
         if (t12 == t12) {
             *r1o = R1; *r2o = R2; *t12o = t12; *t22o = t22;
             return 1;
@@ -443,20 +554,20 @@ static int solve(double y0, double psi0, double r0, double v, double T, double y
         for (variant = 0; variant < 2; variant++) {
             first_a = R2 >= R1; /* the smaller limit saturates (paper) */
             if ((variant == 0) == first_a) {
-                case2a(y0, psi0, r0, v, T, y_lim, R1, R2, &t12, &r2);
+                case2a(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &t12, &r2);
                 if (t12 == t12) {
                     *r1o = R1; *r2o = r2; *t12o = t12; *t22o = 0.0;
                     return 2;
                 }
             } else {
-                case2b(y0, psi0, r0, v, T, y_lim, R1, R2, &r1, &t22);
+                case2b(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &r1, &t22);
                 if (r1 == r1) {
                     *r1o = r1; *r2o = R2; *t12o = 0.0; *t22o = t22;
                     return 2;
                 }
             }
         }
-        case3(y0, psi0, r0, v, T, y_lim, &r1, &r2);
+        case3(y0, psi0, r0, v, T, y_lim, mm, &r1, &r2);
         if (r1 == r1 && -R2 - tol <= r1 && r1 <= R1 + tol && -R1 - tol <= r2
             && r2 <= R2 + tol) {
             *r1o = r1; *r2o = r2; *t12o = 0.0; *t22o = 0.0;
@@ -465,7 +576,7 @@ static int solve(double y0, double psi0, double r0, double v, double T, double y
         *r1o = SW_NAN; *r2o = SW_NAN; *t12o = SW_NAN; *t22o = SW_NAN;
         return 0;
     }
-    case3(y0, psi0, r0, v, T, y_lim, &r1, &r2);
+    case3(y0, psi0, r0, v, T, y_lim, mm, &r1, &r2);
     if (r1 != r1) {
         *r1o = SW_NAN; *r2o = SW_NAN; *t12o = SW_NAN; *t22o = SW_NAN;
         return 0;
@@ -481,20 +592,20 @@ static int solve(double y0, double psi0, double r0, double v, double T, double y
     first_a = R2 >= R1;
     for (variant = 0; variant < 2; variant++) {
         if ((variant == 0) == first_a) {
-            case2a(y0, psi0, r0, v, T, y_lim, R1, R2, &t12, &r2);
+            case2a(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &t12, &r2);
             if (t12 == t12) {
                 *r1o = R1; *r2o = r2; *t12o = t12; *t22o = 0.0;
                 return 2;
             }
         } else {
-            case2b(y0, psi0, r0, v, T, y_lim, R1, R2, &r1, &t22);
+            case2b(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &r1, &t22);
             if (r1 == r1) {
                 *r1o = r1; *r2o = R2; *t12o = 0.0; *t22o = t22;
                 return 2;
             }
         }
     }
-    case1(y0, psi0, r0, v, T, y_lim, R1, R2, &t12, &t22);
+    case1(y0, psi0, r0, v, T, y_lim, R1, R2, mm, &t12, &t22);
     if (t12 == t12) {
         *r1o = R1; *r2o = R2; *t12o = t12; *t22o = t22;
         return 1;
@@ -538,7 +649,7 @@ static int r_zeros(double a, double b, double c, double w, double lo, double d, 
 }
 
 /* _psi_seg: psi at tau into segment k (eq. 16). */
-static double psi_seg(const double *segs, int k, double v, double tau)
+static inline double psi_seg(const double *segs, int k, double v, double tau)
 {
     double i1, i2;
     seg_integrals(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C), SG(segs, k, C_W), tau,
@@ -547,7 +658,7 @@ static double psi_seg(const double *segs, int k, double v, double tau)
 }
 
 /* _y_seg: y at tau into segment k (eq. 16, small angle). */
-static double y_seg(const double *segs, int k, double v, double tau)
+static inline double y_seg(const double *segs, int k, double v, double tau)
 {
     double i1, i2;
     seg_integrals(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C), SG(segs, k, C_W), tau,
@@ -560,10 +671,12 @@ static double y_seg(const double *segs, int k, double v, double tau)
 static double psi_zero(const double *segs, int k, double v, double a_, double b_, double pa)
 {
     double x = 0.5 * (a_ + b_);
-    double px, dp, xn;
+    double px, dp, xn, rx;
     int it;
     for (it = 0; it < 50; it++) {
-        px = psi_seg(segs, k, v, x);
+        /* psi_seg and seg_r at x, sharing one sin and cos */
+        seg_psi_r(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C), SG(segs, k, C_W),
+                  SG(segs, k, C_PSI), v, x, &px, &rx);
         if (px == 0.0) {
             return x;
         }
@@ -572,8 +685,7 @@ static double psi_zero(const double *segs, int k, double v, double a_, double b_
         } else {
             b_ = x;
         }
-        dp = v * seg_r(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C), SG(segs, k, C_W),
-                       x);
+        dp = v * rx;
         xn = dp != 0.0 ? x - px / dp : 0.5 * (a_ + b_);
         if (!(a_ < xn && xn < b_)) {
             xn = 0.5 * (a_ + b_);
@@ -593,8 +705,8 @@ static void envelope(const double *segs, int n, double v, double t_from, double 
                      double *ymin_o, double *ymax_o, double *pmax_o)
 {
     double ymin = SW_INF, ymax = -SW_INF, pmax = 0.0;
-    double zs[4], cuts[6];
-    double t_k, d, lo, hi, yy, a_, b_, pa, pb;
+    double zs[4], cuts[6], pc[6];
+    double t_k, d, lo, hi, yy, a_, b_, pa, pb, i1, i2;
     int k, nz, nc, i;
     for (k = 0; k < n; k++) {
         t_k = SG(segs, k, C_T);
@@ -618,17 +730,20 @@ static void envelope(const double *segs, int n, double v, double t_from, double 
         }
         cuts[nc] = hi;
         nc += 1;
-        for (i = 0; i < nc; i++) {
-            yy = y_seg(segs, k, v, cuts[i]);
+        for (i = 0; i < nc; i++) { /* y_seg and psi_seg at the cut: one seg_integrals */
+            seg_integrals(SG(segs, k, C_A), SG(segs, k, C_B), SG(segs, k, C_C),
+                          SG(segs, k, C_W), cuts[i], &i1, &i2);
+            yy = SG(segs, k, C_Y) + v * SG(segs, k, C_PSI) * cuts[i] + v * v * i2;
+            pc[i] = SG(segs, k, C_PSI) + v * i1;
             ymin = fmin_py(ymin, yy);
             ymax = fmax_py(ymax, yy);
-            pmax = fmax_py(pmax, fabs(psi_seg(segs, k, v, cuts[i])));
+            pmax = fmax_py(pmax, fabs(pc[i]));
         }
         for (i = 0; i < nc - 1; i++) {
             a_ = cuts[i];
             b_ = cuts[i + 1];
-            pa = psi_seg(segs, k, v, a_);
-            pb = psi_seg(segs, k, v, b_);
+            pa = pc[i]; /* psi_seg at a_ and b_, as computed above */
+            pb = pc[i + 1];
             if (pa * pb < 0.0 && fabs(pa) > 1e-13 && fabs(pb) > 1e-13) {
                 yy = y_seg(segs, k, v, psi_zero(segs, k, v, a_, b_, pa));
                 ymin = fmin_py(ymin, yy);
@@ -912,9 +1027,8 @@ static void build_poly(const double *obs_row, double ys, double v, double L_e, d
 {
     double gap = obs_row[0], L = obs_row[1], Wd = obs_row[2], y = obs_row[3];
     double vx = obs_row[4], vy = obs_row[5];
-    double t1, t2, hx[12], hy[12], x0, yc, xmin, xmax, ymin, ymax, dx, dy, ln, nx, ny, mx, mn;
-    double pr;
-    int nh, i, i2, q;
+    double t1, t2, hx[12], hy[12], x0, yc, xmin, xmax, ymin, ymax;
+    int nh, i;
     window_(gap - ys, L + 2.0 * ys, v, vx, L_e, e, t_cap, &t1, &t2);
     if (t1 != t1) {
         MT(meta, j, 1) = 0.0;
@@ -936,27 +1050,8 @@ static void build_poly(const double *obs_row, double ys, double v, double L_e, d
         ymin = fmin_py(ymin, hy[i]);
         ymax = fmax_py(ymax, hy[i]);
     }
-    for (i = 0; i < nh; i++) {
-        i2 = (i + 1) % nh;
-        dx = hx[i2] - hx[i];
-        dy = hy[i2] - hy[i];
-        ln = hypot(dx, dy);
-        nx = dy / ln;
-        ny = -dx / ln;
-        PV(P, j, i, 2) = nx;
-        PV(P, j, i, 3) = ny;
-        mx = -SW_INF;
-        mn = SW_INF;
-        for (q = 0; q < nh; q++) {
-            pr = hx[q] * nx + hy[q] * ny;
-            mx = fmax_py(mx, pr);
-            mn = fmin_py(mn, pr);
-        }
-        PV(P, j, i, 4) = mx;
-        PV(P, j, i, 5) = mn;
-    }
     MT(meta, j, 0) = (double)nh;
-    MT(meta, j, 1) = 1.0;
+    MT(meta, j, 1) = 2.0; /* valid; its edges' normals and extents on first use (poly_edges) */
     MT(meta, j, 2) = xmin;
     MT(meta, j, 3) = xmax;
     MT(meta, j, 4) = ymin;
@@ -965,10 +1060,43 @@ static void build_poly(const double *obs_row, double ys, double v, double L_e, d
     MT(meta, j, 7) = t2;
 }
 
+/* poly_edges: the rest of build_poly for polygon j (eq. 14), when a footprint test first needs
+ * it: each edge's unit outward normal (P columns 2, 3) and the polygon's extent along it (4: max,
+ * 5: min of the vertices' projections); meta's valid flag 2 becomes 1 (done). */
+static void poly_edges(double *P, double *meta, int j)
+{
+    double dx, dy, ln, nx, ny, mx, mn, pr;
+    int nh, i, i2, q;
+    if (MT(meta, j, 1) != 2.0) {
+        return;
+    }
+    nh = (int)MT(meta, j, 0);
+    for (i = 0; i < nh; i++) {
+        i2 = (i + 1) % nh;
+        dx = PV(P, j, i2, 0) - PV(P, j, i, 0);
+        dy = PV(P, j, i2, 1) - PV(P, j, i, 1);
+        ln = hypot(dx, dy);
+        nx = dy / ln;
+        ny = -dx / ln;
+        PV(P, j, i, 2) = nx;
+        PV(P, j, i, 3) = ny;
+        mx = -SW_INF;
+        mn = SW_INF;
+        for (q = 0; q < nh; q++) {
+            pr = PV(P, j, q, 0) * nx + PV(P, j, q, 1) * ny;
+            mx = fmax_py(mx, pr);
+            mn = fmin_py(mn, pr);
+        }
+        PV(P, j, i, 4) = mx;
+        PV(P, j, i, 5) = mn;
+    }
+    MT(meta, j, 1) = 1.0;
+}
+
 /* rect_hits_poly: separating-axis test: does the oriented rectangle (the ego footprint) overlap
- * collision polygon j (eq. 14; touching: no)? */
+ * collision polygon j (eq. 14; touching: no)? Its edges (poly_edges) once the boxes overlap. */
 static bool rect_hits_poly(double cx, double cy, double ux, double uy, double hl, double hw,
-                           const double *P, const double *meta, int j)
+                           double *P, double *meta, int j)
 {
     double ex = hl * fabs(ux) + hw * fabs(uy);
     double ey = hl * fabs(uy) + hw * fabs(ux);
@@ -980,6 +1108,7 @@ static bool rect_hits_poly(double cx, double cy, double ux, double uy, double hl
     if (cy + ey <= MT(meta, j, 4) || cy - ey >= MT(meta, j, 5)) {
         return false;
     }
+    poly_edges(P, meta, j);
     nh = (int)MT(meta, j, 0);
     for (i = 0; i < nh; i++) {
         nx = PV(P, j, i, 2);
@@ -1017,22 +1146,167 @@ static bool rect_hits_poly(double cx, double cy, double ux, double uy, double hl
 
 /* ================================================================== clearance.py */
 
-/* _band: (min y, max y, max |psi|) over [t1, t2] (eq. 16): end values where y is monotone
- * (t >= t_mono), with the heading bound over [t1, t2] itself; else the exact envelope. */
-static void band(const double *segs, int n, double v, double t1, double t2, double t_mono,
-                 double pm_loc, double *ymn, double *ymx, double *pm)
+/* t_mono (see man_t_mono), computed only when a comparison needs it: either its value (known),
+ * or the bracket [lo, hi] = [t_k + a_, t_k + d] of the Newton search psi_zero(segs, k, v, a_, d,
+ * pa) that gives it as t_k + psi_zero(...). psi_zero returns a point of [a_, d] (it only ever
+ * moves inside the shrinking bracket), and rounding is monotone, so lo <= t_mono <= hi in
+ * floating point: t >= t_mono is decided by the bracket unless lo <= t < hi. */
+typedef struct {
+    double val;          /* t_mono, if known */
+    double lo, hi;       /* the bracket, if not */
+    const double *segs;  /* the Newton search's arguments */
+    double v, a_, d, pa;
+    int k;
+    int k0;              /* the manoeuvre's first row (T1) */
+    bool known;
+} sw_tmono;
+
+/* A known t_mono (eq. 16's time from which psi >= 0; no search). */
+static sw_tmono tmono_known(double val)
 {
-    double y1, y2, p_, r_, pmin, pmax;
-    if (t1 >= t_mono) {
-        state_at(segs, n, v, t1, &y1, &p_, &r_);
-        state_at(segs, n, v, t2, &y2, &p_, &r_);
-        psi_minmax(segs, n, v, t1, t2, &pmin, &pmax);
-        *ymn = fmin_py(y1, y2);
-        *ymx = fmax_py(y1, y2);
-        *pm = fmin_py(pm_loc, fmax_py(fabs(pmin), fabs(pmax)));
-        return;
+    sw_tmono tm;
+    tm.val = val;
+    tm.lo = val;
+    tm.hi = val;
+    tm.segs = NULL;
+    tm.v = tm.a_ = tm.d = tm.pa = 0.0;
+    tm.k = 0;
+    tm.k0 = 0;
+    tm.known = true;
+    return tm;
+}
+
+/* t_mono's value (eq. 16's upward zero of psi, man_t_mono): the Newton search on first use. */
+static double tmono_value(sw_tmono *tm)
+{
+    if (!tm->known) {
+        tm->val = SG(tm->segs, tm->k, C_T) + psi_zero(tm->segs, tm->k, tm->v, tm->a_, tm->d,
+                                                      tm->pa);
+        tm->known = true;
     }
-    envelope(segs, n, v, t1, t2, ymn, ymx, pm);
+    return tm->val;
+}
+
+/* t >= t_mono (y nondecreasing from t on, eq. 16), from the bracket where it decides. */
+static bool tmono_before(sw_tmono *tm, double t)
+{
+    if (!tm->known && tm->lo <= tm->hi) {
+        if (t < tm->lo) {
+            return false;
+        }
+        if (t >= tm->hi) {
+            return true;
+        }
+    }
+    return t >= tmono_value(tm);
+}
+
+/* Slack of a bound on y [m] against the floating-point value the exact code computes (the
+ * computed y of eq. 16 at a point is within ~1e-13 m of the true one for |y| of tens of metres;
+ * this is 1e6 times that): a bound decides a road check only with this much to spare. */
+#define SW_Y_SLACK 1e-6
+
+/* tmono_y_floor: a lower bound (eq. 16) on y at every point of t_mono's unresolved bracket
+ * [t_k + a_, t_k + d]: psi rises there (r >= 0 in that row after a_, see man_t_mono) from pa < 0
+ * through its zero, so y' = v psi >= v pa until the zero and >= 0 after it, and y >= y(a_) -
+ * v |pa| (d - a_); false (no bound) if t_mono is already known or the numbers are not finite. */
+static bool tmono_y_floor(const sw_tmono *tm, double *lb)
+{
+    if (tm->known || !(tm->a_ <= tm->d)) {
+        return false;
+    }
+    *lb = y_seg(tm->segs, tm->k, tm->v, tm->a_) - tm->v * fabs(tm->pa) * (tm->d - tm->a_);
+    return isfinite(*lb);
+}
+
+/* tmono_drift: how far y may move against the manoeuvre's shape after its heading peak (eq.
+ * 16): psi falls over T4..T6 to ~0 (its rounding residue at the end, and the tail's constant
+ * psi), at most v (|psi_end| + 1e-12 |psi_peak|) T_CAP over a horizon of T_CAP. */
+static double tmono_drift(const sw_tmono *tm)
+{
+    return tm->v * (fabs(SG(tm->segs, tm->k0 + 6, C_PSI))
+                    + 1e-12 * fabs(SG(tm->segs, tm->k0 + 3, C_PSI))) * T_CAP;
+}
+
+/* band_misses: does the footprint's lateral band over [t1, t2] miss the polygon's [y_lo, y_hi]
+ * (_band: the y range over [t1, t2] from the end values where y is monotone, t >= t_mono, with
+ * the heading bound over [t1, t2] itself, else the exact envelope (eq. 16); then the test of
+ * path_clear_w: min y - half >= y_hi or max y + half <= y_lo, half = W/2 + L/2 sin(min(pm,
+ * pi/2)), eq. 14)?
+ *
+ * Bounds decide first where they can (a heading bound pm_loc >= 0, L_e >= 0, t1 <= t2): with y1,
+ * y2 = y(t1), y(t2) and psi1, psi2 there, either exact band has min y <= min(y1, y2) and max y >=
+ * max(y1, y2) (to rounding: it evaluates y at t1 and t2) and a pm >= p = min(pm_loc,
+ * max(|psi1|, |psi2|)) (the same), pm <= pm_loc (exactly where y is monotone, to rounding in the
+ * envelope); with x - x^3/6 <= sin x <= min(x, 1) on [0, pi/2], its half width is at least h_lb
+ * = W/2 + L/2 (p - p^3/6) and at most h_ub = W/2 + L/2 min(pm_loc, 1) (less and plus 1e-9 for
+ * sin's rounding, < 1 ulp, and the rounding of p), and at most h_max = W/2 + L/2 exactly (sin
+ * <= 1, rounding monotone). Each test keeps SW_Y_SLACK to spare against the rounding of y. */
+static bool band_misses(const double *segs, int n, double v, double t1, double t2,
+                        sw_tmono *t_mono, double pm_loc, double W_e, double L_e, double y_lo,
+                        double y_hi)
+{
+    double y1, y2, p1, p2, r_, pmin, pmax, ymn, ymx, pm, half, lb, ub, slack, h_ub, h_lb;
+    bool bounds = pm_loc >= 0.0 && L_e >= 0.0 && t1 <= t2;
+    bool in_bracket = !t_mono->known && t_mono->lo <= t1 && t1 < t_mono->hi;
+    bool mono;
+    if (!bounds) {
+        if (tmono_before(t_mono, t1)) {
+            state_at(segs, n, v, t1, &y1, &p1, &r_);
+            state_at(segs, n, v, t2, &y2, &p2, &r_);
+            ymn = fmin_py(y1, y2);
+            ymx = fmax_py(y1, y2);
+            psi_minmax(segs, n, v, t1, t2, &pmin, &pmax);
+            pm = fmin_py(pm_loc, fmax_py(fabs(pmin), fabs(pmax)));
+        } else {
+            envelope(segs, n, v, t1, t2, &ymn, &ymx, &pm);
+        }
+        half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pm, 0.5 * SW_PI));
+        return ymn - half >= y_hi || ymx + half <= y_lo;
+    }
+    state_at(segs, n, v, t1, &y1, &p1, &r_);
+    state_at(segs, n, v, t2, &y2, &p2, &r_);
+    ymn = fmin_py(y1, y2);
+    ymx = fmax_py(y1, y2);
+    slack = SW_Y_SLACK * (1.0 + fabs(ymn) + fabs(ymx));
+    mono = !in_bracket && tmono_before(t_mono, t1); /* known without the Newton search */
+    if (mono) { /* the exact band's y range is [ymn, ymx]: a miss by h_max, exactly, or h_ub */
+        if (ymn - (0.5 * W_e + 0.5 * L_e) >= y_hi || ymx + (0.5 * W_e + 0.5 * L_e) <= y_lo) {
+            return true;
+        }
+        h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm_loc, 1.0) + 1e-9);
+        if (ymn - h_ub - slack >= y_hi || ymx + h_ub + slack <= y_lo) {
+            return true;
+        }
+    }
+    /* the polygon overlaps the band of the end values widened by h_lb: no miss */
+    pm = fmin_py(fmax_py(fmin_py(pm_loc, fmax_py(fabs(p1), fabs(p2))) - 1e-12, 0.0), 0.5 * SW_PI);
+    h_lb = 0.5 * W_e + 0.5 * L_e * (pm - pm * pm * pm / 6.0 - 1e-9) - 1e-9 * (W_e + L_e);
+    if (ymn - h_lb + slack < y_hi && ymx + h_lb - slack > y_lo) {
+        return false;
+    }
+    if (in_bracket && tmono_y_floor(t_mono, &lb)) {
+        /* t1 in t_mono's bracket: whether y is monotone from t1 on needs its Newton search, but
+         * from the bracket on y falls to its low point (>= tmono_y_floor) and then rises (to
+         * within tmono_drift), so over [t1, t2] it stays within [lb, max(y1, y2)] (less, plus
+         * the drift): if that band widened by h_ub misses the polygon, either exact band
+         * misses it too */
+        h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm_loc, 1.0) + 1e-9);
+        ub = ymx + tmono_drift(t_mono);
+        lb = lb - tmono_drift(t_mono);
+        if (lb - h_ub - SW_Y_SLACK * (1.0 + fabs(lb) + fabs(ub)) >= y_hi
+            || ub + h_ub + SW_Y_SLACK * (1.0 + fabs(lb) + fabs(ub)) <= y_lo) {
+            return true;
+        }
+    }
+    if (mono || tmono_before(t_mono, t1)) {
+        psi_minmax(segs, n, v, t1, t2, &pmin, &pmax);
+        pm = fmin_py(pm_loc, fmax_py(fabs(pmin), fabs(pmax)));
+    } else {
+        envelope(segs, n, v, t1, t2, &ymn, &ymx, &pm);
+    }
+    half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pm, 0.5 * SW_PI));
+    return ymn - half >= y_hi || ymx + half <= y_lo;
 }
 
 /* man_r_ends: rend rows of the eq. (15) manoeuvre (T1..T6, tail at k0..k0+6) from its
@@ -1064,12 +1338,13 @@ static void man_r_ends(const double *segs, int k0, double *rend)
  * band of the footprint over it and halved until the widening is below tol, where a touch is a
  * collision. t_mono: y nondecreasing from then on; psi_pk: max |psi|; rend: r_ends. */
 static bool path_clear_w(const double *segs, int n, double v, double L_e, double W_e,
-                         double tol, const double *P, const double *meta, int K, double t_mono,
+                         double tol, double *P, double *meta, int K,
+                         sw_tmono *t_mono,
                          double psi_pk, const double *rend, double *stack,
                          swerve_planner_counts *cn)
 {
-    double ta, tb, ymn, ymx, pm, half, s0, s1, piece, t1, t2, h, tm, y, psi, r_, rl, vrh;
-    double dlat, dlon, cx, pb;
+    double ta, tb, pm, s0, s1, piece, t1, t2, h, tm, y, psi, r_, rl, vrh;
+    double dlat, dlon, cx;
     bool straight;
     int k, sp, q, m, jp;
     cn->clears += 1;
@@ -1079,9 +1354,8 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
         }
         ta = MT(meta, k, 6);
         tb = MT(meta, k, 7);
-        band(segs, n, v, ta, tb, t_mono, psi_pk, &ymn, &ymx, &pm);
-        half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pm, 0.5 * SW_PI));
-        if (ymn - half >= MT(meta, k, 5) || ymx + half <= MT(meta, k, 4)) {
+        if (band_misses(segs, n, v, ta, tb, t_mono, psi_pk, W_e, L_e, MT(meta, k, 4),
+                        MT(meta, k, 5))) {
             continue;
         }
         /* initial intervals: the window cut at segment ends, pieces of <= PIECE_S inside each
@@ -1132,9 +1406,8 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
             cx = v * tm - 0.5 * L_e;
             if (rect_hits_poly(cx, y, cos(psi), sin(psi), 0.5 * L_e + dlon, 0.5 * W_e + dlat, P,
                                meta, k)) {
-                band(segs, n, v, t1, t2, t_mono, pm, &ymn, &ymx, &pb);
-                half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pb, 0.5 * SW_PI));
-                if (ymn - half >= MT(meta, k, 5) || ymx + half <= MT(meta, k, 4)) {
+                if (band_misses(segs, n, v, t1, t2, t_mono, pm, W_e, L_e, MT(meta, k, 4),
+                                MT(meta, k, 5))) {
                     continue;
                 }
                 if (dlat <= tol || h < 1e-6 || sp + 2 > STACK) {
@@ -1190,19 +1463,24 @@ static double man_rho_rate(const double *segs, int k0, int nr)
  * rate limit, the S_RATE bound of Algorithm 1's candidates). */
 static bool steerable(const double *segs, int n_pre, int nr, int cs, double rate_max)
 {
+    /* rate_max = inf (no limit): man_rho_rate is a max from 0.0 that ignores NaN (fmax_py), so
+     * never NaN and always <= inf: the test is true without computing it */
+    if (rate_max == SW_INF) {
+        return cs != 0;
+    }
     return cs != 0 && man_rho_rate(segs, n_pre, nr) <= rate_max * (1.0 + 1e-9);
 }
 
 /* _cand: solve one candidate (eq. 15-16) and fill its path (prefix, T1..T6, tail) into segs;
  * its case (the rows' count in *nr, the solution in m[4]: rho1, rho2, T12, T22). */
 static int cand(const double *pre, int n_pre, const double *sp, double T, double y_lim,
-                double *segs, double *m, int *nr, swerve_planner_counts *cn)
+                double *segs, double *m, int *nr, swerve_planner_work *wk)
 {
     double t0 = sp[S_T0], y0 = sp[S_Y0], psi0 = sp[S_PSI0], r0 = sp[S_R0], v = sp[S_V];
     int cs, k, c;
-    cn->solves += 1;
-    cs = solve(y0, psi0, r0, v, T, y_lim, sp[S_R1], sp[S_R2], false, &m[0], &m[1], &m[2],
-               &m[3]);
+    wk->counts.solves += 1;
+    cs = solve(y0, psi0, r0, v, T, y_lim, sp[S_R1], sp[S_R2], false, &wk->memo, &m[0], &m[1],
+               &m[2], &m[3]);
     if (cs == 0) {
         *nr = 0;
         return 0;
@@ -1227,20 +1505,22 @@ static bool in_road(const double *segs, int nr, double v, double t0, double y_lo
 
 /* man_t_mono: time from which psi >= 0 for good (y nondecreasing) on an eq. (15) manoeuvre
  * with rho1, rho2 >= 0, or inf: psi falls (if rho0 < 0) then rises through T1..T3 and falls to
- * exactly 0 over T4..T6, so it has at most one upward zero, found in its segment (Newton). */
-static double man_t_mono(const double *segs, int k0, double v, double pre_pmin, double t_pmin)
+ * exactly 0 over T4..T6, so it has at most one upward zero, found in its segment (Newton, left
+ * to the first comparison that needs it: sw_tmono). pmin: man_psi's minimum of psi. */
+static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin,
+                           double t_pmin, double pmin)
 {
-    double pmin, pmax, d, a_, a, c, pa, pb;
+    double d, a_, a, c, pa, pb;
+    sw_tmono tm;
     int k;
     if (SG(segs, k0 + 1, C_C) < 0.0 || SG(segs, k0 + 4, C_C) > 0.0) {
-        return SW_INF;
+        return tmono_known(SW_INF);
     }
     if (SG(segs, k0 + 3, C_PSI) < 0.0) { /* the heading peak (end of T3) is negative */
-        return SW_INF;
+        return tmono_known(SW_INF);
     }
-    man_psi(segs, k0, v, &pmin, &pmax);
     if (pmin >= -1e-15) {
-        return pre_pmin >= -1e-15 ? 0.0 : t_pmin;
+        return tmono_known(pre_pmin >= -1e-15 ? 0.0 : t_pmin);
     }
     for (k = k0 + 2; k > k0 - 1; k--) { /* T3, T2, T1: the last segment starting below zero */
         if (SG(segs, k, C_PSI) < 0.0 || k == k0) {
@@ -1256,27 +1536,86 @@ static double man_t_mono(const double *segs, int k0, double v, double pre_pmin, 
             pa = psi_seg(segs, k, v, a_);
             pb = psi_seg(segs, k, v, d);
             if (pb <= 0.0) {
-                return SG(segs, k, C_T) + d;
+                return tmono_known(SG(segs, k, C_T) + d);
             }
             if (pa >= 0.0) {
-                return SG(segs, k, C_T) + a_;
+                return tmono_known(SG(segs, k, C_T) + a_);
             }
-            return SG(segs, k, C_T) + psi_zero(segs, k, v, a_, d, pa);
+            /* t_k + psi_zero(segs, k, v, a_, d, pa), on first use (tmono_value) */
+            tm.val = SW_NAN;
+            tm.lo = SG(segs, k, C_T) + a_;
+            tm.hi = SG(segs, k, C_T) + d;
+            tm.segs = segs;
+            tm.v = v;
+            tm.a_ = a_;
+            tm.d = d;
+            tm.pa = pa;
+            tm.k = k;
+            tm.k0 = k0;
+            tm.known = false;
+            return tm;
         }
     }
-    return SW_INF;
+    return tmono_known(SW_INF);
+}
+
+/* tmono_finite: t_mono < inf (psi of eq. 16 has its upward zero), from the bracket where it
+ * decides (t_mono <= hi < inf). */
+static bool tmono_finite(sw_tmono *tm)
+{
+    if (!tm->known && tm->lo <= tm->hi && tm->hi < SW_INF) {
+        return true;
+    }
+    return tmono_value(tm) < SW_INF;
+}
+
+/* man_y_bounds: bounds (lo_b <= min y, max y <= hi_b, eq. 16) over t >= t0 of an eq. (15)
+ * manoeuvre (rows k0..k0+6) that starts with psi > 0 and a negative curvature rho0 < 0 in T1,
+ * rho1, rho2 >= 0, and whose upward zero of psi (t_mono) is an unresolved bracket: psi falls
+ * over T1 while r < 0 (until tau* = asin(-rho0 / (rho1 - rho0)) / w), so y rises at most
+ * v psi0 tau* and falls to its one local minimum at t_mono (>= tmono_y_floor), then rises with
+ * psi >= 0 through T3 and, psi falling back to ~0 over T4..T6, to y_b = the end's y; the tail
+ * (and psi's rounding residue at the end) moves y by at most v (|psi_end| + 1e-12 |psi_peak|)
+ * T_CAP (y_range's horizon). The prefix rows must end by t0 (they count only at t0). False if
+ * the rows are not of that form (then no bound). */
+static bool man_y_bounds(const double *segs, int k0, double v, double t0, const sw_tmono *tm,
+                         double *lo_b, double *hi_b)
+{
+    double psi0 = SG(segs, k0, C_PSI), a = SG(segs, k0, C_A), c = SG(segs, k0, C_C);
+    double w = SG(segs, k0, C_W), y_a = SG(segs, k0, C_Y), y_b = SG(segs, k0 + 6, C_Y);
+    double z, tau_s, drift, lb;
+    int k;
+    if (!(psi0 > 0.0 && a > 0.0 && c < 0.0 && SG(segs, k0, C_B) == 0.0 && w > 0.0
+          && SG(segs, k0 + 1, C_C) >= 0.0 && SG(segs, k0 + 4, C_C) <= 0.0)) {
+        return false;
+    }
+    for (k = 0; k < k0; k++) {
+        if (!(SG(segs, k, C_T) + SG(segs, k, C_D) <= t0)) {
+            return false;
+        }
+    }
+    z = -c / a;
+    if (!(0.0 < z && z < 1.0) || !tmono_y_floor(tm, &lb)) {
+        return false;
+    }
+    tau_s = asin(z) / w;
+    drift = v * (fabs(SG(segs, k0 + 6, C_PSI)) + 1e-12 * fabs(SG(segs, k0 + 3, C_PSI))) * T_CAP;
+    *lo_b = fmin_py(fmin_py(y_a, lb), y_b - drift);
+    *hi_b = fmax_py(y_a + v * psi0 * tau_s, y_b + drift);
+    return isfinite(*lo_b) && isfinite(*hi_b);
 }
 
 /* _judge: (inside the road, max |psi|, t_mono) of a candidate (Algorithm 1's road check),
- * mostly from its row table. */
+ * mostly from its row table; t_mono's Newton search is left to its first use (sw_tmono). */
 static bool judge(const double *segs, int nr, int n_pre, const double *sp, double *pk_o,
-                  double *t_mono_o)
+                  sw_tmono *t_mono_o)
 {
     double v = sp[S_V], t0 = sp[S_T0], pre_pmin = sp[S_PREPMIN], pre_pmax = sp[S_PREPMAX];
-    double pmin, pmax, t_mono, y_a, y_b, lo, hi, p_, r_;
-    bool ok;
+    double pmin, pmax, y_a, y_b, lo, hi, p_, r_, lb, hb, slack;
+    sw_tmono t_mono;
+    bool ok, lo_ok = false, hi_ok = false; /* lo, hi in the road by a bound (then not computed) */
     man_psi(segs, n_pre, v, &pmin, &pmax);
-    t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0);
+    t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0, pmin);
     y_a = SG(segs, n_pre, C_Y);
     y_b = SG(segs, n_pre + 6, C_Y);
     if (pmin >= -1e-15) { /* y nondecreasing after t0 */
@@ -1285,14 +1624,35 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
     } else if (pmax <= 1e-15) {
         lo = y_b;
         hi = y_a;
-    } else if (SG(segs, n_pre, C_PSI) <= 0.0 && t_mono < SW_INF) {
-        /* psi <= 0 until its one upward zero, >= 0 after it: y falls, then rises to y_lim */
-        state_at(segs, nr, v, t_mono, &lo, &p_, &r_);
+    } else if (SG(segs, n_pre, C_PSI) <= 0.0 && tmono_finite(&t_mono)) {
+        /* psi <= 0 until its one upward zero, >= 0 after it: y falls, then rises to y_lim; the
+         * low point y(t_mono) is computed (t_mono's Newton search) unless a lower bound keeps
+         * it in the road with SW_Y_SLACK to spare: then the computed one is in the road too */
         hi = fmax_py(y_a, y_b);
+        lo = SW_NAN;
+        if (tmono_y_floor(&t_mono, &lb)) {
+            slack = SW_Y_SLACK * (1.0 + fabs(y_a) + fabs(lb));
+            lo_ok = lb - slack >= sp[S_YLO] - 1e-9;
+        }
+        if (!lo_ok) {
+            state_at(segs, nr, v, tmono_value(&t_mono), &lo, &p_, &r_);
+        }
     } else {
-        y_range(segs, nr, v, t0, &lo, &hi);
+        /* y's exact range (envelope, its Newton searches), unless bounds on it keep it in the
+         * road with SW_Y_SLACK to spare (man_y_bounds): then the exact range is in the road */
+        if (man_y_bounds(segs, n_pre, v, t0, &t_mono, &lb, &hb)) {
+            slack = SW_Y_SLACK * (1.0 + fabs(lb) + fabs(hb));
+            lo_ok = lb - slack >= sp[S_YLO] - 1e-9;
+            hi_ok = hb + slack <= sp[S_YHI] + 1e-9;
+        }
+        if (lo_ok && hi_ok) {
+            lo = hi = SW_NAN;
+        } else {
+            lo_ok = hi_ok = false;
+            y_range(segs, nr, v, t0, &lo, &hi);
+        }
     }
-    ok = lo >= sp[S_YLO] - 1e-9 && hi <= sp[S_YHI] + 1e-9;
+    ok = (lo_ok || lo >= sp[S_YLO] - 1e-9) && (hi_ok || hi <= sp[S_YHI] + 1e-9);
     *pk_o = fmax_py(fmax_py(fabs(pre_pmin), fabs(pre_pmax)), fmax_py(fabs(pmin), fabs(pmax)));
     *t_mono_o = t_mono;
     return ok;
@@ -1301,8 +1661,8 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
 /* _clear: path_clear_w of a candidate's rows against polygons P, meta (its r_ends filled
  * first): Algorithm 1's collision check (eq. 14). */
 static bool clear_(const double *segs, int nr, int n_pre, int K, const double *sp,
-                   swerve_planner_work *wk, const double *P, const double *meta, double pk,
-                   double t_mono)
+                   swerve_planner_work *wk, double *P, double *meta, double pk,
+                   sw_tmono *t_mono)
 {
     man_r_ends(segs, n_pre, wk->rend);
     return path_clear_w(segs, nr, sp[S_V], sp[S_LE], sp[S_WE], sp[S_TOL], P, meta, K, t_mono,
@@ -1328,11 +1688,12 @@ static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, cons
                     swerve_planner_work *wk, double T, double y_lim)
 {
     double *segs = wk->segs;
-    double m[4], pk, t_mono;
-    const double *P, *meta;
+    double m[4], pk;
+    sw_tmono t_mono;
+    double *P, *meta;
     int cs, nr;
     bool ok;
-    cs = cand(pre, n_pre, sp, T, y_lim, segs, m, &nr, &wk->counts);
+    cs = cand(pre, n_pre, sp, T, y_lim, segs, m, &nr, wk);
     if (!steerable(segs, n_pre, nr, cs, sp[S_RATE])) {
         return false;
     }
@@ -1347,20 +1708,20 @@ static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, cons
         P = wk->Pt;
         meta = wk->mt;
     }
-    return clear_(segs, nr, n_pre, K, sp, wk, P, meta, pk, t_mono);
+    return clear_(segs, nr, n_pre, K, sp, wk, P, meta, pk, &t_mono);
 }
 
 /* quickest_steerable: shortest period T >= T_min (to 1 ms) whose eq. (15) manoeuvre to y_lim
  * keeps the curvature rate within sp[S_RATE] (the steering rate limit), or NaN if no period up
  * to T_RATE_CAP does. */
 static double quickest_steerable(const double *pre, int n_pre, const double *sp, double T_min,
-                                 double y_lim, double *segs, swerve_planner_counts *cn)
+                                 double y_lim, double *segs, swerve_planner_work *wk)
 {
     double rate_max = sp[S_RATE];
     double m[4], lo, hi, mid;
     int cs, nr;
     bool found = false;
-    cs = cand(pre, n_pre, sp, T_min, y_lim, segs, m, &nr, cn);
+    cs = cand(pre, n_pre, sp, T_min, y_lim, segs, m, &nr, wk);
     if (cs == 0 || steerable(segs, n_pre, nr, cs, rate_max)) {
         return T_min;
     }
@@ -1368,7 +1729,7 @@ static double quickest_steerable(const double *pre, int n_pre, const double *sp,
     hi = T_min;
     while (hi < SWERVE_T_RATE_CAP) {
         hi = fmin_py(hi * 1.25, SWERVE_T_RATE_CAP);
-        cs = cand(pre, n_pre, sp, hi, y_lim, segs, m, &nr, cn);
+        cs = cand(pre, n_pre, sp, hi, y_lim, segs, m, &nr, wk);
         if (steerable(segs, n_pre, nr, cs, rate_max)) {
             found = true;
             break;
@@ -1380,7 +1741,7 @@ static double quickest_steerable(const double *pre, int n_pre, const double *sp,
     }
     while (hi - lo > 1e-3) {
         mid = 0.5 * (lo + hi);
-        cs = cand(pre, n_pre, sp, mid, y_lim, segs, m, &nr, cn);
+        cs = cand(pre, n_pre, sp, mid, y_lim, segs, m, &nr, wk);
         if (steerable(segs, n_pre, nr, cs, rate_max)) {
             hi = mid;
         } else {
@@ -1422,11 +1783,12 @@ static bool extreme(const double *pre, int n_pre, const double *obs, int K, doub
 {
     double T_min = sp[S_TMIN];
     double y_road = sp[S_YROAD];
-    double m[4], psi_cap, t_mono;
+    double m[4], psi_cap;
+    sw_tmono t_mono;
     int cs, nr;
     bool ok0;
     if (sp[S_RATE] < SW_INF) {
-        T_min = quickest_steerable(pre, n_pre, sp, T_min, y_road, wk->segs, &wk->counts);
+        T_min = quickest_steerable(pre, n_pre, sp, T_min, y_road, wk->segs, wk);
         if (T_min != T_min) { /* no period up to T_RATE_CAP: this side has no manoeuvre */
             out[SWERVE_O_XCASE] = 0.0;
             out[SWERVE_O_XCLEAR] = 0.0;
@@ -1435,7 +1797,7 @@ static bool extreme(const double *pre, int n_pre, const double *obs, int K, doub
             return false;
         }
     }
-    cs = cand(pre, n_pre, sp, T_min, y_road, wk->segs, m, &nr, &wk->counts);
+    cs = cand(pre, n_pre, sp, T_min, y_road, wk->segs, m, &nr, wk);
     out[SWERVE_O_XCASE] = (double)cs;
     out[SWERVE_O_XT] = T_min;
     out[SWERVE_O_XY] = y_road;
@@ -1453,7 +1815,7 @@ static bool extreme(const double *pre, int n_pre, const double *obs, int K, doub
     out[SWERVE_O_XPSI] = psi_cap;
     sp[S_PSICAP] = psi_cap;
     polygons(obs, K, sp, psi_cap, wk->P, wk->meta, &wk->counts);
-    ok0 = ok0 && clear_(wk->segs, nr, n_pre, K, sp, wk, wk->P, wk->meta, psi_cap, t_mono);
+    ok0 = ok0 && clear_(wk->segs, nr, n_pre, K, sp, wk, wk->P, wk->meta, psi_cap, &t_mono);
     out[SWERVE_O_XCLEAR] = ok0 ? 1.0 : 0.0;
     return ok0;
 }
@@ -1513,7 +1875,8 @@ static int search_(const double *pre, int n_pre, const double *obs, int K, const
 static void algorithm1(const double *pre, int n_pre, const double *obs, int K, double *sp,
                        int n_max, int search, swerve_planner_work *wk, double *out)
 {
-    double T_min, Tb, yb, m[4], pk, t_mono;
+    double T_min, Tb, yb, m[4], pk;
+    sw_tmono t_mono;
     int i, kk, nseq, best, n_it, cs, nr;
     bool ok0;
     for (i = 0; i < SIDE_OUT; i++) {
@@ -1531,7 +1894,7 @@ static void algorithm1(const double *pre, int n_pre, const double *obs, int K, d
     out[SWERVE_O_NSEQ] = (double)nseq;
     best = search_(pre, n_pre, obs, K, sp, wk, T_min, kk, nseq, search, &n_it);
     cand_at(sp, T_min, kk, best, &Tb, &yb);
-    cs = cand(pre, n_pre, sp, Tb, yb, wk->segs, m, &nr, &wk->counts);
+    cs = cand(pre, n_pre, sp, Tb, yb, wk->segs, m, &nr, wk);
     out[SWERVE_O_FOUND] = 1.0;
     out[SWERVE_O_T] = Tb;
     out[SWERVE_O_Y] = yb;
@@ -1634,8 +1997,14 @@ static void brake_outcome(double gap, double v, double vo, double a, double d, d
         mid = 0.5 * (lo + hi);
         brake_state(mid, v, a, d, J, &xm, &v_);
         if (xm - vo * mid < gap) {
+            if (mid == lo) { /* (lo, hi) unchanged: every later step repeats this one */
+                break;
+            }
             lo = mid;
         } else {
+            if (mid == hi) {
+                break;
+            }
             hi = mid;
         }
     }
@@ -2046,6 +2415,7 @@ int swerve_plan(swerve_planner_work *wk, const double *ego, const double *road,
     wk->counts.polygons = 0;
     wk->counts.clears = 0;
     wk->counts.intervals = 0;
+    wk->memo.have = 0; /* the solve memo: empty (the block's contents mean nothing yet) */
     v = ego[0];
     kappa = road[2];
     for (i = 0; i < SWERVE_OUT_SIZE(K); i++) {
@@ -2103,12 +2473,13 @@ static bool clear_at(const double *segs, int n, const double *fp, double *row, d
                      swerve_planner_work *wk)
 {
     double v = fp[0], L_e = fp[1], W_e = fp[2], ys = fp[3], tol = fp[4], e = fp[5];
-    double t_mono = fp[6], pk = fp[7];
+    double pk = fp[7];
+    sw_tmono t_mono = tmono_known(fp[6]);
     row[0] = gap;
     wk->counts.polygons += 1;
     build_poly(row, ys, v, L_e, e, T_CAP, wk->P, wk->meta, 0);
     r_ends(segs, n, wk->rend);
-    return path_clear_w(segs, n, v, L_e, W_e, tol, wk->P, wk->meta, 1, t_mono, pk, wk->rend,
+    return path_clear_w(segs, n, v, L_e, W_e, tol, wk->P, wk->meta, 1, &t_mono, pk, wk->rend,
                         wk->stack, &wk->counts);
 }
 

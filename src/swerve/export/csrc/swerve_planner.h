@@ -2,10 +2,11 @@
  * the closed-form manoeuvre of eq. 15-16, Algorithm 1, braking) as dependency-free C99.
  *
  * A faithful translation of swerve's numba kernels swerve.planning.kernels.plan_kernel and
- * steer_point_kernel: the same operations in the same order, so that a plan agrees with the
- * Python one to rounding (tests/export/test_c_planner.py). Shipped with swerve (`swerve export
- * c` writes it); do not edit one side without the other: the layout constants below are
- * checked against the Python ones (swerve.export.c_planner.layout_mismatches).
+ * steer_point_kernel: the same operations in the same order (less what need not be computed
+ * again, and tests that bounds decide with room to spare: swerve_planner.c), so that a plan
+ * agrees with the Python one to rounding (tests/export/test_c_planner.py). Shipped with swerve
+ * (`swerve export c` writes it); do not edit one side without the other: the layout constants
+ * below are checked against the Python ones (swerve.export.c_planner.layout_mismatches).
  *
  * C99; only <math.h>, <stdint.h>, <stdbool.h>, <stddef.h>; no heap, no recursion, no I/O, no
  * state at file scope: every buffer is a member of the caller's swerve_planner_work, sized at
@@ -166,6 +167,18 @@ typedef struct {
     uint32_t intervals; /* station intervals tested (a footprint against one polygon) */
 } swerve_planner_counts;
 
+/* What a closed-form solve (eq. 15-16) computed that does not depend on its target y_lim, for
+ * the next solve of the same start state, period and limits (key, bit for bit): Algorithm 1's
+ * first candidates all have c_0's period. Internal to swerve_plan. */
+typedef struct {
+    double key[7];  /* y0, psi0, rho0, v, T, R1, R2 */
+    double c3[7];   /* case 3: y00, p00, a11, a12, a21, a22, det */
+    double c2a[5];  /* case 2 (first plateau): pa, d, f0, and the quadratic's A, B */
+    double c2b[5];  /* case 2 (second plateau): the same */
+    double c1[4];   /* case 1: p0, f0, A, B */
+    int32_t have;   /* 0: empty; bit 0: keyed; bits 1..4: c3, c2a, c2b, c1 hold values */
+} swerve_solve_memo;
+
 /* Every buffer one plan needs, in one block the caller owns (a static, or on its stack):
  * about 97 kB with the default sizes. Its contents between calls mean nothing but counts. */
 typedef struct {
@@ -182,6 +195,7 @@ typedef struct {
     double stack[SWERVE_STACK * 2];               /* station intervals */
     double sp[SWERVE_SIDE_N];                     /* the scalars of one side's problem */
     double row[SWERVE_OBS_N];                     /* an obstacle moved (steer point) */
+    swerve_solve_memo memo;                       /* the last solve's target-free part */
 } swerve_planner_work;
 
 /* Detection to verdict (section III; plan_kernel): collision areas (eq. 12-14), threats, both

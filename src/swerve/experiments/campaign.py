@@ -573,7 +573,8 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
     columns = _columns(camp)
     total = camp.n_points
     # the campaign's points already done (the folder may hold another campaign's rows too)
-    n_done = sum(1 for _, pts in design_groups(camp) for p in pts if is_done(done, p))
+    n_done = 0 if done.size == 0 else sum(1 for _, pts in design_groups(camp) for p in pts
+                                          if is_done(done, p))
     t0 = time.perf_counter()
     if progress is not None:
         progress(n_done, total)

@@ -247,3 +247,19 @@ def test_the_summary_streams_and_samples(tmp_path):
     assert len(d) == 50 and len(set(d)) == 50 and max(d) > 0.5  # a sample of the whole stream
     assert [g["points"] for g in st.guarantees()] == [500, 500]
     assert [g["avoided_below_y_safe"] for g in st.guarantees()] == [145, 145]
+
+
+def test_local_workers_run_without_the_statistical_profiler():
+    # Dask's worker profiler kept call trees of every task (about 13 KB a campaign point) and
+    # sampled the stack every 10 ms; the campaign's local cluster turns it off
+    from swerve.experiments.campaign import _client
+
+    def profiling(dask_worker):
+        import dask
+
+        return (dask.config.get("distributed.worker.profile.enabled"),
+                len(dask_worker.profile_recent.get("children", {})))
+
+    with _client(1, None) as client:
+        client.submit(sum, [1, 2], pure=False).result()
+        assert list(client.run(profiling).values()) == [(False, 0)]

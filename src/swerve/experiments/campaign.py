@@ -503,12 +503,16 @@ SUMMARY_COLUMNS = ["outcome", "verdict", "min_clearance_m", "max_tracking_error_
 def _client(workers: int, scheduler: str | None):
     """A Dask client: on an in-process LocalCluster of ``workers`` processes, or on the
     cluster at ``scheduler``; closed (with the local cluster) on exit."""
+    import dask
     from dask.distributed import Client, LocalCluster
 
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        # no statistical profiler in the workers: its per-task call trees cost a worker about
+        # 13 KB a point (kept for the last 1000 s) and a stack sample every 10 ms
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
         client = Client(cluster)
     else:
         client = Client(scheduler)

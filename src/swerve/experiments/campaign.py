@@ -599,8 +599,9 @@ def _stream(client, camp: Campaign, out: Path, done, columns, oracles, n_done: i
     """Keep a bounded queue of chunks on the cluster, appending each finished chunk's rows;
     a design is submitted with its first chunk and released after its last. Returns the
     points done."""
-    n_workers = max(1, len(client.scheduler_info().get("workers", {})))
-    slots = IN_FLIGHT_PER_WORKER * n_workers
+    def slots() -> int:  # re-read: a cluster's workers may join (or leave) as it runs
+        return IN_FLIGHT_PER_WORKER * max(1, len(client.scheduler_info().get("workers", {})))
+
     chunks = _todo_chunks(camp, done)
     designs: dict[tuple, list] = {}  # key -> [design future, chunks outstanding]
     of_chunk: dict[str, tuple] = {}  # chunk future key -> design key
@@ -626,7 +627,7 @@ def _stream(client, camp: Campaign, out: Path, done, columns, oracles, n_done: i
         queue.add(fut)
         return True
 
-    for _ in range(slots):
+    for _ in range(slots()):
         if not submit():
             break
     for fut in queue:
@@ -637,7 +638,8 @@ def _stream(client, camp: Campaign, out: Path, done, columns, oracles, n_done: i
             progress(n_done, total)
         designs[of_chunk.pop(fut.key)][1] -= 1
         fut.release()
-        submit()
+        while queue.count() < slots() and submit():
+            pass
         _release_idle(designs, current[0])
     return n_done
 

@@ -64,13 +64,8 @@ def test_points_are_the_axes_product_and_keys_are_stable(tmp_path):
 def test_design_groups_stream_every_point_once_one_design_each(design_axis):
     import numpy as np
 
-    from swerve.experiments.campaign import (
-        Campaign,
-        _design_key,
-        _todo_chunks,
-        design_groups,
-        key_int,
-    )
+    from swerve.experiments.campaign import Campaign, _design_key, _todo_chunks, design_groups
+    from swerve.experiments.campaign_store import key_int
 
     axes = {"gap_m": (20.0, 40.0, 60.0), "speed_kmh": (50.0, 90.0), "seed": (0, 1),
             design_axis: (0.5, 0.9)}

@@ -141,7 +141,22 @@ class CCPC:
                                                   min(len(s), len(kappa)), s_query)
 
 
-class CCPCController(Controller):
+class _CPathController(Controller):
+    """A compiled controller's Python side: the reference path handed to C as two arrays
+    (station, curvature) it reads in place."""
+
+    _P = ctypes.POINTER(ctypes.c_double)
+
+    def set_path(self, path) -> None:
+        self.path = path
+        self._s = np.ascontiguousarray(path.s, dtype=np.float64)
+        self._k = np.ascontiguousarray(path.kappa, dtype=np.float64)
+        self._ps = self._s.ctypes.data_as(self._P)
+        self._pk = self._k.ctypes.data_as(self._P)
+        self._n = min(len(self._s), len(self._k))
+
+
+class CCPCController(_CPathController):
     """The generated C controller flown as a swerve tracker: ``step`` reads the path's
     curvature at ``swerve_cpc_preview_s`` with the C's path lookup, then ``swerve_cpc_step``."""
 
@@ -161,7 +176,6 @@ class CCPCController(Controller):
         if max_steer_rate is not None:
             self.cfg.max_steer_rate = max_steer_rate
         self._ps = self._pk = None
-        self._P = ctypes.POINTER(ctypes.c_double)
         self.v0 = 0.0
 
     def reset(self, path, v: float) -> None:
@@ -171,13 +185,6 @@ class CCPCController(Controller):
         self.r_ref = 0.0
         self.kappa_ref = 0.0
 
-    def set_path(self, path) -> None:
-        self.path = path
-        self._s = np.ascontiguousarray(path.s, dtype=np.float64)
-        self._k = np.ascontiguousarray(path.kappa, dtype=np.float64)
-        self._ps = self._s.ctypes.data_as(self._P)
-        self._pk = self._k.ctypes.data_as(self._P)
-        self._n = min(len(self._s), len(self._k))
 
     def prime(self, delta: float, v: float | None = None) -> None:
         """``swerve_cpc_prime`` at speed ``v`` (default: the speed of the last reset)."""
@@ -269,7 +276,7 @@ class CLQR:
         return np.array(out)
 
 
-class CLQRController(Controller):
+class CLQRController(_CPathController):
     """The generated C LQ preview tracker flown as a swerve tracker: ``step`` fills the input's
     preview window with ``swerve_lqr_preview_read`` on the path, then ``swerve_lqr_step``.
     ``reset(path, v)`` starts a run with the gains read at ``v0`` (None: at ``v``)."""
@@ -293,7 +300,6 @@ class CLQRController(Controller):
             self.cfg.max_steer = max_steer
         if max_steer_rate is not None:
             self.cfg.max_steer_rate = max_steer_rate
-        self._P = ctypes.POINTER(ctypes.c_double)
         self._kappa = ctypes.cast(self.inp.kappa, self._P)
 
     def reset(self, path, v: float) -> None:
@@ -303,13 +309,6 @@ class CLQRController(Controller):
         self.r_ref = 0.0
         self.kappa_ref = 0.0
 
-    def set_path(self, path) -> None:
-        self.path = path
-        self._s = np.ascontiguousarray(path.s, dtype=np.float64)
-        self._k = np.ascontiguousarray(path.kappa, dtype=np.float64)
-        self._ps = self._s.ctypes.data_as(self._P)
-        self._pk = self._k.ctypes.data_as(self._P)
-        self._n = min(len(self._s), len(self._k))
 
     def prime(self, delta: float) -> None:
         """``swerve_lqr_prime``: steady cornering at the command ``delta``."""

@@ -231,8 +231,8 @@ class ObstacleTrack:
         t = float(t)
         t0, s, y, vx, vy = self._P[max(bisect.bisect_right(self._T, t) - 1, 0)]
         if self.samples is not None:  # the true position, the model's velocity
-            sm = self.samples
-            return float(np.interp(t, sm.t, sm.s)), float(np.interp(t, sm.t, sm.y)), vx, vy
+            s_r, y_r, _ = self._sampled(t)
+            return float(s_r), float(y_r), vx, vy
         return s + vx * (t - t0), y + vy * (t - t0), vx, vy
 
     def _sampled(self, t):
@@ -256,10 +256,8 @@ class ObstacleTrack:
     def footprint_at(self, t: float) -> tuple[float, float, float]:
         """:meth:`footprint` at one time t, in floats."""
         if self.samples is not None:
-            sm = self.samples
-            t = float(t)
-            return (float(np.interp(t, sm.t, sm.s)), float(np.interp(t, sm.t, sm.y)),
-                    float(np.interp(t, sm.t, sm.yaw)))
+            s, y, yaw = self._sampled(float(t))
+            return float(s), float(y), float(yaw)
         s, y, vx, vy = self.state(t)
         return s, y, self._yaw(vx, vy)
 

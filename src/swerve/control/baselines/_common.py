@@ -9,6 +9,7 @@ and the curvature-sampling kernels of the preview controllers.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -131,6 +132,18 @@ class DelayedModel:
         rhs[:N] = -Ew
         sol = np.linalg.solve(M, rhs)
         self.Xs, self.Us = sol[:N], float(sol[N])
+        for a in (self.Phi, self.Gam, self.Ew, self.Xs):
+            a.setflags(write=False)  # shared by :func:`delayed_model`: copy to change
+
+
+@functools.lru_cache(maxsize=512)
+def delayed_model(vehicle: VehicleParams, actuator: ActuatorParams, v: float, mu: float,
+                  dt: float) -> DelayedModel:
+    """The :class:`DelayedModel` of these arguments, built once (its arrays are read-only).
+
+    A campaign builds the same few models for every point of a design (the law's model, its
+    car's, the margin's variants): each costs three matrix exponentials (~1 ms)."""
+    return DelayedModel(vehicle, actuator, float(v), float(mu), float(dt))
 
 
 def estimator_row(est: DelayedModel, n: int) -> np.ndarray:

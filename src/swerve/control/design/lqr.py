@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from swerve.control.baselines._common import V_FLOOR, DelayedModel, estimator_row
+from swerve.control.baselines._common import V_FLOOR, DelayedModel, delayed_model, estimator_row
 from swerve.control.baselines.lqr import lq_preview_gains, lq_weights
 from swerve.control.design.frequency import GRID_HZ, GRID_W, first_crossing
 from swerve.control.design.loops import hz
@@ -119,7 +119,7 @@ class LQRDesign:
         design's car with :attr:`design_actuator`: its command memory, its estimate of the
         steering rate), at speed v (None: the design's)."""
         v = self.v if v is None else float(v)
-        return DelayedModel(self.vehicle, self.design_actuator, v, self.mu, self.dt)
+        return delayed_model(self.vehicle, self.design_actuator, v, self.mu, self.dt)
 
     def loops(self, v: float | None = None, vehicle=None, actuator=None) -> LQRLoops:
         """The closed loop at speed v (None: the design's) with the gains at v, on ``vehicle``
@@ -128,15 +128,15 @@ class LQRDesign:
             return self._nominal
         v = self.v if v is None else float(v)
         K, h = self.gains(v)
-        car = DelayedModel(vehicle or self.vehicle, actuator or self.actuator, v, self.mu,
-                           self.dt)
+        car = delayed_model(vehicle or self.vehicle, actuator or self.actuator, v, self.mu,
+                            self.dt)
         return LQRLoops(CarLoop(self.controller_model(v), car), K, h)
 
     @functools.cached_property
     def _nominal(self) -> LQRLoops:
         """The loop at the design speed on the design's car (built once)."""
         K, h = self.gains(self.v)
-        car = DelayedModel(self.vehicle, self.actuator, self.v, self.mu, self.dt)
+        car = delayed_model(self.vehicle, self.actuator, self.v, self.mu, self.dt)
         return LQRLoops(CarLoop(self.controller_model(), car), K, h)
 
     def controller(self, dt: float = DT):

@@ -14,7 +14,7 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "swerve"
 FLOORS = {
-    "errors": 0, "units": 0, "geometry": 0,
+    "errors": 0, "units": 0, "geometry": 0, "runtime": 0,
     "vehicle": 1, "road": 1,
     "control": 2, "planning": 2,
     "scenarios": 3, "export": 3,

@@ -21,10 +21,12 @@ from swerve.cli import (  # noqa: F401 (registers the commands)
 )
 from swerve.cli.app import app
 from swerve.errors import SwerveError
+from swerve.runtime import single_threaded_blas
 
 
 def main() -> None:
     """Entry point of the console script."""
+    single_threaded_blas()  # small matrices: BLAS threads only cost (swerve.runtime)
     try:
         app()
     except SwerveError as e:  # pragma: no cover - commands catch their own

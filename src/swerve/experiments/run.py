@@ -25,6 +25,7 @@ from swerve.control.trackers import DEFAULT_TRACKER, MODELLED, tracker, tracker_
 from swerve.errors import ParameterError
 from swerve.planning import PlannerConfig
 from swerve.road import ReferencePath
+from swerve.runtime import single_threaded_blas
 from swerve.scenarios.case import (  # noqa: F401  (re-exported: the run's public names)
     ROAD_BACK,
     Case,
@@ -96,6 +97,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     planner, :func:`swerve.export.c_planner.default_planner`: compiled on first use with the
     system compiler and kept in the user's cache), the same plans.
     """
+    single_threaded_blas()  # small matrices: BLAS threads only cost (swerve.runtime)
     sc = case.scenario
     vehicle = sc.vehicle.params()
     act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)

@@ -34,6 +34,7 @@ from swerve.control.design.preview import fit_preview_time, preview_bandwidth, p
 from swerve.control.design.specs import CPCSpecs
 from swerve.control.design.yaw_loop import yaw_loop_step, yaw_summary
 from swerve.errors import DesignError
+from swerve.runtime import single_threaded_blas
 from swerve.units import mps_to_kmh
 from swerve.vehicle.actuator import ActuatorParams
 from swerve.vehicle.params import VehicleParams
@@ -113,6 +114,7 @@ class CPCDesign:
 def design_cpc(vehicle, actuator=None, v: float = 25.0, mu: float = 1.0,
                specs: CPCSpecs | None = None) -> CPCDesign:
     """Design R_r, T_r, f_bw and R_e at speed v [m/s] and friction mu (Sec. II-B, eq. 5-11)."""
+    single_threaded_blas()  # small matrices: BLAS threads only cost (swerve.runtime)
     vehicle = as_vehicle(vehicle)
     actuator = as_actuator(actuator)
     v = check_speed(v)

@@ -10,9 +10,11 @@ import tempfile
 import pytest
 
 from swerve.control.design.cache import ENV
+from swerve.runtime import single_threaded_blas
 
 
 def pytest_configure(config):
+    single_threaded_blas()  # as the swerve command runs (swerve.runtime)
     if hasattr(config, "workerinput") or os.environ.get(ENV):
         return  # a worker inherits the session's folder; a user's own folder is kept
     folder = tempfile.mkdtemp(prefix="swerve-designs-")

@@ -147,3 +147,18 @@ def test_solution_names_the_simulated_vehicle(tmp_path):
     assert sol.planning_problem_solutions  # still a valid solution file
     s = json.loads((out / "summary.json").read_text())
     assert isinstance(s["goal_reached"], bool)
+
+
+def test_a_start_at_rest_is_an_answer_not_a_refusal():
+    """The ramp's planning problem starts the car at rest: it runs at its own start (swerve
+    models no drive: it stands there, which the run says), and since its rear never gets onto
+    the mapped road, the drivability checker's road check says it had nothing to judge rather
+    than reading a departure into it."""
+    s = run_case(load_commonroad(DATA / "ZAM-Ramp-1_1-T-1.xml")).summary
+    assert s["outcome"] in ("no_threat", "braked", "collision")
+    assert (s["outcome"] == "collision") == bool(s["collisions"])
+    assert any("starts at rest" in w for w in s["warnings"]), s["warnings"]
+    assert any("never got onto the mapped road" in w for w in s["warnings"]), s["warnings"]
+    o = s["oracles"]
+    assert o["agree"] is True, o.get("disagreement")
+    assert o["commonroad"]["road"]["checked"] is False

@@ -226,3 +226,34 @@ def test_braking_is_to_the_threat_speed_not_to_a_standstill():
     # period plus its release (7.5 m/s^2 x 0.2 s)
     assert 50.0 / 3.6 - 1.5 <= v_end <= 50.0 / 3.6 + 0.05, v_end
     assert s["ended_by"] == "duration"
+
+
+def test_a_queue_far_ahead_does_not_stop_the_car_behind_a_slow_one():
+    """Last-point trigger, trucks alongside in both lanes, a car 8 m ahead at 4 km/h and a
+    stopped one 45 m ahead: the car brakes for the slow one and the brake is released as it
+    was engaged (when nothing must be acted on before the next decision), so it rolls on
+    behind it; below the planner's 5 km/h swerve floor every slower car in the lane is a
+    Brake, and a release on NoThreat alone held the brake to a standstill (a recorded
+    follower then rear-ends it: USA_US101-4_1_T-1)."""
+    trucks = [{"x_m": -15.0, "y_m": y, "length_m": 50.0, "width_m": 2.5, "speed_kmh": 4.0}
+              for y in (LANE, -LANE)]
+    obs = [{"x_m": 8.0, "y_m": 0.0, "speed_kmh": 4.0}, {"x_m": 45.0, "y_m": 0.0}, *trucks]
+    res = run_case(case_from_scenario(_scenario(obs, speed=20.0, duration=8.0,
+                                                trigger="last-point")), oracles=False)
+    s = res.summary
+    assert s["outcome"] == "braked" and s["collisions"] == [], s
+    assert s["brake_released_s"], s
+    assert s["ended_by"] != "standstill" and float(res.sim.v[-1]) > 0.05
+
+
+def test_a_stopped_road_user_is_reported_stopped():
+    """A recorded standing car's positions jitter by millimetres: a tracked speed below
+    STOPPED_MPS is reported as 0 (-0.006 m/s read as an oncoming car made the planner brake
+    at once for a parked car 24 m ahead)."""
+    from swerve.planning.obstacles import STOPPED_MPS, ObstacleTrack
+
+    for vx in (-0.006, 0.004, -0.9 * STOPPED_MPS):
+        o = ObstacleTrack(id=1, length=4.5, width=1.8, s0=30.0, y0=0.0, v_x=vx).report(0.5, 0.0)
+        assert o.v_x == 0.0
+    assert ObstacleTrack(id=1, length=4.5, width=1.8, s0=30.0, y0=0.0,
+                         v_x=-2 * STOPPED_MPS).report(0.5, 0.0).v_x < 0.0

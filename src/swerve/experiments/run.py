@@ -56,6 +56,9 @@ from swerve.sim.supervisor import (  # noqa: F401  (re-exported: the run's publi
 )
 from swerve.vehicle import ActuatorParams, make_plant
 
+DESIGN_V_MIN = 5.0 / 3.6
+"""Lowest speed [m/s] the controllers are designed at: a car starting from rest or at walking
+pace (a CommonRoad planning problem may) is designed for 5 km/h, the TOML scenarios' floor."""
 SETTLE_S = 6.0
 """How long [s] the closed loop settles on the lead-in arc before a run that starts on a curve
 (``[ego] steady_cornering``): lane keeping on a 250 m radius at 90 km/h then starts within
@@ -151,7 +154,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
 def _checked_design(case: Case, vehicle, act, design, perturb):
     """``design``, checked to be for this case's vehicle, actuator, speed and friction (a
     perturbed run's may be for another friction), or the case's own design (None)."""
-    v0, mu = case.v0, case.scenario.road.friction
+    v0, mu = max(case.v0, DESIGN_V_MIN), case.scenario.road.friction
     if design is None:
         return design_cpc(vehicle, act, v=v0, mu=mu)
     if (design.vehicle != vehicle or design.actuator != act

@@ -32,6 +32,9 @@ from swerve.errors import PlanningError, ScenarioError, check_range
 
 YAW_MIN_SPEED = 1.0
 """Longitudinal speed [m/s] above which the footprint yaw follows the velocity direction."""
+STOPPED_MPS = 0.05
+"""A tracked longitudinal speed [m/s] below which the tracker reports a road user as stopped
+(a recorded standing car's positions jitter by millimetres: -0.006 m/s is no oncoming car)."""
 MAX_BEHIND_M = 200.0
 """Farthest an obstacle's rear may start behind the ego front bumper [m]."""
 MAX_SIZE_M = 50.0
@@ -301,6 +304,8 @@ class ObstacleTrack:
         if not self.exists_at(t):
             return None
         s_c, y, vx, vy = self.state(t)
+        if abs(vx) < STOPPED_MPS:  # a stopped car's recorded jitter is not an oncoming car
+            vx = 0.0
         if self.heading is not None:
             L_bb, _ = _box(self.length, self.width, self.heading)
             return Obstacle(s=s_c - 0.5 * L_bb - s_ego, y=y, length=self.length,

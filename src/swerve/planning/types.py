@@ -153,7 +153,7 @@ def road_frame_violation(k_lo: float, k_hi: float, left: float, right: float, v0
     if accel_margin is None:  # the planner's default
         accel_margin = PlannerConfig.__dataclass_fields__["accel_margin"].default
     k_abs = max(abs(k_lo), abs(k_hi))
-    k_budget = accel_margin * mu * kn.G / (v0 * v0)
+    k_budget = accel_margin * mu * kn.G / (v0 * v0) if v0 > 0.0 else math.inf  # at rest
     if k_abs >= k_budget:
         return (f"its curvature reaches {k_abs:.3g} 1/m, at {mps_to_kmh(v0):.0f} km/h and mu "
                 f"{mu:g} "

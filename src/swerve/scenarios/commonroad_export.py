@@ -453,6 +453,38 @@ def commonroad_oracles(run, case: CommonRoadCase | None = None,
     coll = check_collisions(case.scenario, ego, initial_step(case))
     if built and coll["obstacle_id"] is not None:
         coll["swerve_obstacle_id"] = coll["obstacle_id"] - OBSTACLE_ID0
+    if road_from_s is not None and road_from_s >= float(ego.t[-1]) - _T_EPS:
+        road = _road_not_checked(float(ego.t[-1]))  # the rear never got onto the map
+    else:
+        road = _road_from_until(case, ego, road_until_s, road_from_s)
+    return {
+        "commonroad_collision_free": coll["collision_free"],
+        "commonroad_on_road": road["on_road"],
+        "goal_reached": goal_reached(run, case),
+        "commonroad": {
+            "scenario_id": str(case.scenario.scenario_id),
+            "source": case.source,
+            "dt_s": float(case.scenario.dt),
+            "ego_reference": "footprint centre, vehicle length x width, logged yaw",
+            "collision": coll,
+            "road": road,
+            "check_time_s": time.perf_counter() - t0,
+        },
+    }
+
+
+def _road_not_checked(t_end: float) -> dict:
+    """check_road's answer for a run whose footprint was never wholly on the mapped road: no
+    departure seen, because there was nothing to check (``checked`` False says so)."""
+    return {"on_road": True, "first_departure_s": None, "boundary_contact_s": None,
+            "contact_confirmed": None, "not_enclosed_s": None, "checked": False,
+            "method": "not checked: the ego rear never got onto the mapped road",
+            "checked_from_s": t_end, "checked_until_s": t_end}
+
+
+def _road_from_until(case, ego, road_until_s, road_from_s) -> dict:
+    """check_road from ``road_from_s`` up to ``road_until_s`` (None: the run's ends), its times
+    in run time."""
     road_ego = ego
     if road_until_s is not None or road_from_s is not None:
         k1 = len(ego.t) if road_until_s is None else int(np.searchsorted(ego.t, road_until_s
@@ -470,20 +502,8 @@ def commonroad_oracles(run, case: CommonRoadCase | None = None,
             road[key] += t_off  # back to run time
     road["checked_from_s"] = t_off
     road["checked_until_s"] = float(road_ego.t[-1]) + t_off
-    return {
-        "commonroad_collision_free": coll["collision_free"],
-        "commonroad_on_road": road["on_road"],
-        "goal_reached": goal_reached(run, case),
-        "commonroad": {
-            "scenario_id": str(case.scenario.scenario_id),
-            "source": case.source,
-            "dt_s": float(case.scenario.dt),
-            "ego_reference": "footprint centre, vehicle length x width, logged yaw",
-            "collision": coll,
-            "road": road,
-            "check_time_s": time.perf_counter() - t0,
-        },
-    }
+    road["checked"] = True
+    return road
 
 
 def goal_reached(run, case: CommonRoadCase) -> bool | None:

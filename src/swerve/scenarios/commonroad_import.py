@@ -265,10 +265,10 @@ def _ego_start(pp, speed_kmh: float | None):
                                     unit="km/h", err=ScenarioError))
     else:
         v0 = _scalar(_attr(st, "velocity", pp))
-        if not 0.5 <= v0 <= kmh_to_mps(250.0):
+        if not 0.0 <= v0 <= kmh_to_mps(250.0):  # at rest (0) is a start like any other
             raise UnsupportedScenario(
                 f"planning problem {pp.planning_problem_id}: initial velocity {v0:g} m/s: "
-                f"swerve plans for a moving car (0.5 to 69.4 m/s); give speed_kmh")
+                f"swerve runs a car from rest up to 69.4 m/s; give speed_kmh")
     return k0, pos, psi, v0
 
 
@@ -338,6 +338,17 @@ def _friction(scenario, friction) -> float:
     return UNDERGROUND_FRICTION.get(ug, DEFAULT_FRICTION)
 
 
+def _ego_table(speed_kmh: float, y_off: float) -> EgoTable:
+    """``[ego]`` of an imported case: validated, but a CommonRoad start may be below a TOML
+    scenario's 5 km/h floor (at rest or at walking pace: checked by the importer)."""
+    floor = EgoTable.model_fields["speed_kmh"].metadata[0].ge
+    if speed_kmh >= floor:
+        return EgoTable(speed_kmh=speed_kmh, lateral_offset_m=y_off)
+    return EgoTable.model_construct(speed_kmh=speed_kmh,
+                                    **EgoTable(lateral_offset_m=y_off).model_dump(
+                                        exclude={"speed_kmh"}))
+
+
 def _settings(name, source, duration, vehicle, mu, limits: RoadLimits, v0, y_off, plant):
     """The case's settings as a Scenario (no obstacle tables: the obstacles are tracks)."""
     from pydantic import ValidationError
@@ -352,7 +363,7 @@ def _settings(name, source, duration, vehicle, mu, limits: RoadLimits, v0, y_off
             "actuator": ActuatorTable(),
             "road": RoadTable(friction=mu, left_limit_m=limits.left,
                               right_limit_m=limits.right, curvature_1pm=limits.curvature),
-            "ego": EgoTable(speed_kmh=mps_to_kmh(v0), lateral_offset_m=y_off),
+            "ego": _ego_table(mps_to_kmh(v0), y_off),
             "planner": PlannerTable(),
             "plant": PlantTable(model=plant or "single-track"),
         }

@@ -15,6 +15,7 @@ import numpy as np
 
 from swerve.control.trackers import DEFAULT_TRACKER, MODELLED
 from swerve.planning import Avoid, Brake, RoadLimits
+from swerve.planning.kernels import V_STEER_MIN
 from swerve.planning.margin import MARGIN_TOL
 from swerve.planning.obstacles import ObstacleTrack, road_box
 from swerve.road import ReferencePath
@@ -291,7 +292,8 @@ def _summary(case, res, design, vehicle, log, plant_name, tdesign, ego, clr, hit
         "planner_latency_ms": (None if log.latency_s is None
                                else 1000.0 * log.latency_s),
         "planner_impl": "python" if log.config.kernels is None else "c",
-        "warnings": _warnings(log, lat, needs) + _slip_warning(metrics.peak_beta_deg),
+        "warnings": (_start_warning(case.v0) + _map_warning(on_map, t)
+                     + _warnings(log, lat, needs) + _slip_warning(metrics.peak_beta_deg)),
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
         "plant": plant_name,
         "controller": controller,
@@ -344,6 +346,32 @@ def _margins_needed(log) -> list[tuple[PlanEvent, float]]:
     return [(ev, predict(ev.verdict.path, ev.ego.v)) for ev in log.events
             if predict is not None and isinstance(ev.verdict, Avoid)
             and ev.t_effect is not None]
+
+
+def _map_warning(on_map: float | None, t) -> list[str]:
+    """A run whose ego rear never got onto the mapped road: CommonRoad's road check has nothing
+    to judge (:func:`swerve.scenarios.commonroad_export.commonroad_oracles`)."""
+    if on_map is None or on_map < float(t[-1]):
+        return []
+    return ["the ego car's rear never got onto the mapped road (the planning problem starts it "
+            "at the map's start): the drivability checker's road check had nothing to judge; "
+            "swerve's road limits were judged over the whole run"]
+
+
+def _start_warning(v0: float) -> list[str]:
+    """What a run from rest or at walking pace simulated (the car has no drive: its speed only
+    falls, by braking)."""
+    if v0 >= V_STEER_MIN:
+        return []
+    if v0 < 0.5:
+        return [f"the ego car starts at rest ({v0:g} m/s, the planning problem's initial "
+                f"state); swerve models no drive (the car holds its speed and can only brake), "
+                f"so it stood at its initial pose for the whole run: the outcome says whether "
+                f"other road users reached it there, not how a start or a merge would go "
+                f"(give a speed to run it moving)"]
+    return [f"the ego car starts at walking pace ({3.6 * v0:.3g} km/h, below the planner's "
+            f"{3.6 * V_STEER_MIN:g} km/h floor for a swerve): it holds that speed and can only "
+            f"brake, never swerve"]
 
 
 SLIP_LOST_DEG = 10.0

@@ -33,6 +33,7 @@ from swerve.planning import (
     RoadLimits,
     plan,
 )
+from swerve.planning.kernels import V_STEER_MIN
 from swerve.planning.margin import plan_with_margin
 from swerve.planning.types import CURVATURE_WINDOW_M
 from swerve.road import ReferencePath
@@ -99,6 +100,8 @@ class Supervisor:
         # a flickering tracker (swerve.sim.perturb.Perturbation.tracker): None reports exactly
         self.flicker = None
         self.v0 = case.v0
+        # a car at rest warms the planner up at its lowest swerving speed
+        self._v_warm = max(case.v0, V_STEER_MIN)
         self.events: list[PlanEvent] = []
         self.latencies: list[float] = []
         self.braking = False
@@ -132,9 +135,9 @@ class Supervisor:
         """One throw-away plan, so that latencies measure planning, not numba dispatch (nor
         the tracking model's transforms at the initial speed)."""
         if self.predict is not None:
-            self.predict.warm(self.v0)
+            self.predict.warm(self._v_warm)
         y0 = self.case.lateral_offset
-        ego = EgoState(v=self.v0, length=self.vehicle.length, width=self.vehicle.width, y=y0)
+        ego = EgoState(v=self._v_warm, length=self.vehicle.length, width=self.vehicle.width, y=y0)
         rp = Replanner(self.limits, self.config, predict=self.predict)
         for k, vy in enumerate((0.0, 0.5, -0.5)):  # a first plan and re-plans
             rp.update(0.1 * k, ego, [Obstacle(s=30.0, y=y0, length=4.0, width=1.8, v_y=vy)])
@@ -250,7 +253,12 @@ class Supervisor:
             if (tr.id == self._brake_for and tr.exists_at(t)
                     and ego.v > tr.state(t)[2] + RELEASE_DV_MPS):
                 return False
-        if obs and not isinstance(plan(ego, self.road_now, obs, self.config), NoThreat):
+        if self.trigger == "last-point":
+            # released as it was engaged: once nothing must be acted on before the next
+            # decision (a walking-pace Brake for a queue 20 m ahead is no reason to stop)
+            if self._watch(ego, obs) is not None:
+                return False
+        elif obs and not isinstance(plan(ego, self.road_now, obs, self.config), NoThreat):
             return False
         self.braking = False
         self.released_at.append(t)

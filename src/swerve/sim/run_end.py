@@ -6,6 +6,7 @@ from swerve.planning.obstacles import road_box
 
 STANDSTILL_MPS = 0.05
 """Below this speed [m/s] under braking the ego car is at a standstill."""
+_NONE = (None, None, None)
 PASS_SETTLE_S = 2.0
 """A sweep point (``Case.stop_when_passed``) ends this long [s] after the ego car got past."""
 
@@ -25,7 +26,11 @@ class RunEnd:
     def __call__(self, t: float, out, m) -> str | None:
         case, veh = self.case, self.vehicle
         if case.end_at_map or case.stop_when_passed is not None:
-            self._s = case.road.project(out[0], out[1], self._s).s
+            x, y, s = getattr(self.sup, "cog_at", _NONE)
+            if x == out[0] and y == out[1]:  # the planning layer projected it this step
+                self._s = s
+            else:
+                self._s = case.road.project(out[0], out[1], self._s).s
             s_front = self._s + veh.cog_to_front  # road station of the front bumper
             if case.end_at_map and s_front >= case.map_end:
                 return "map_end"

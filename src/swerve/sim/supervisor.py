@@ -110,6 +110,7 @@ class Supervisor:
         self._brake_for = None  # the id of the road user the active brake is for
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
+        self.cog_at = (math.nan, math.nan, math.nan)  # the last (x, y) projected, its station
         self.road_now = case.limits  # the planner's road where the ego car is
         # full braking as the car delivers it (:func:`swerve.sim.braking.braking_deceleration`,
         # set by run_case once the plant exists); mu g until then
@@ -177,6 +178,7 @@ class Supervisor:
         veh = self.vehicle
         pr = self.road.project(out[0], out[1], self._s_road)
         self._s_road = pr.s
+        self.cog_at = (out[0], out[1], pr.s)
         self.road_now = self._limits_at(pr.s + veh.cog_to_centre)
         s_front = pr.s + veh.cog_to_front - self.case.s_front0
         v = max(float(out[3]), 0.5)

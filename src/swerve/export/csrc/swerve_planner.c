@@ -1228,6 +1228,47 @@ static double tmono_drift(const sw_tmono *tm)
                     + 1e-12 * fabs(SG(tm->segs, tm->k0 + 3, C_PSI))) * T_CAP;
 }
 
+/* band_rows_bound: bounds lb <= y(t1), y(t2) <= ub (eq. 16) of a path of n rows whose last
+ * seven are an eq. (15) manoeuvre (rows k0 = n - 7 .. n - 1: T1..T6, tail), over [t1, t2] after
+ * t_mono, from the rows' start values alone (no trigonometry): t1 lies in manoeuvre row k1 (the
+ * row state_at evaluates, locate) starting at or after t_mono, and from there y is
+ * nondecreasing (psi >= 0 through T1..T3 after t_mono, then falls over T4..T6 to psi_end: see
+ * man_t_mono, path_props) but for psi's rounding residue (tmono_drift's, and 1e-14 for a
+ * computed psi >= -1e-15), so y(t1), y(t2) >= y_k1 less the drift, and y(t2) is at most the
+ * start of the row after t2's (or the tail's start) plus the drift; both widened by
+ * SW_Y_SLACK against the rounding of the computed y (state_at) and of the rows' start values
+ * (fill_row's quarter waves: sin = 1, cos = 0 at their ends). False (no bound) if t1 is not in a
+ * manoeuvre row after t_mono, or a number is not finite. */
+static bool band_rows_bound(const double *segs, int n, double v, double t1, double t2,
+                            const sw_tmono *tm, double *lb, double *ub)
+{
+    int k0 = n - 7, k1, k2;
+    double t_m, eps, drift, y_a, y_b, margin;
+    if (k0 < 0) {
+        return false;
+    }
+    k1 = locate(segs, n, t1);
+    if (k1 < k0) {
+        return false;
+    }
+    t_m = tm->known ? tm->val : tm->hi; /* t_mono <= hi (psi_zero's bracket) */
+    if (!(SG(segs, k1, C_T) >= t_m)) {
+        return false;
+    }
+    k2 = k1;
+    while (k2 < n - 1 && !(t2 < SG(segs, k2, C_T) + SG(segs, k2, C_D))) {
+        k2 += 1; /* locate(t2): t2 >= t1, so not before k1 */
+    }
+    eps = fabs(SG(segs, n - 1, C_PSI)) + 1e-12 * fabs(SG(segs, k0 + 3, C_PSI)) + 1e-14;
+    drift = v * eps * T_CAP;
+    y_a = SG(segs, k1, C_Y);
+    y_b = k2 < n - 1 ? SG(segs, k2 + 1, C_Y) : SG(segs, n - 1, C_Y);
+    margin = SW_Y_SLACK * (1.0 + fabs(y_a) + fabs(y_b)) + drift;
+    *lb = y_a - margin;
+    *ub = y_b + margin;
+    return isfinite(*lb) && isfinite(*ub) && *lb <= *ub;
+}
+
 /* band_misses: does the footprint's lateral band over [t1, t2] miss the polygon's [y_lo, y_hi]
  * (_band: the y range over [t1, t2] from the end values where y is monotone, t >= t_mono, with
  * the heading bound over [t1, t2] itself, else the exact envelope (eq. 16); then the test of
@@ -1264,12 +1305,24 @@ static bool band_misses(const double *segs, int n, double v, double t1, double t
         half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pm, 0.5 * SW_PI));
         return ymn - half >= y_hi || ymx + half <= y_lo;
     }
+    mono = !in_bracket && tmono_before(t_mono, t1); /* known without the Newton search */
+    if (mono && band_rows_bound(segs, n, v, t1, t2, t_mono, &lb, &ub)) {
+        /* lb <= y1, y2 <= ub: the tests below by the h_max and h_ub bands are monotone in
+         * ymn, ymx and their slack (at most that of max(|lb|, |ub|)): if they pass on the
+         * bounds they pass on the values, which need not be computed */
+        h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm_loc, 1.0) + 1e-9);
+        half = fmax_py(fabs(lb), fabs(ub));
+        slack = SW_Y_SLACK * (1.0 + half + half);
+        if (lb - (0.5 * W_e + 0.5 * L_e) >= y_hi || ub + (0.5 * W_e + 0.5 * L_e) <= y_lo
+            || lb - h_ub - slack >= y_hi || ub + h_ub + slack <= y_lo) {
+            return true;
+        }
+    }
     state_at(segs, n, v, t1, &y1, &p1, &r_);
     state_at(segs, n, v, t2, &y2, &p2, &r_);
     ymn = fmin_py(y1, y2);
     ymx = fmax_py(y1, y2);
     slack = SW_Y_SLACK * (1.0 + fabs(ymn) + fabs(ymx));
-    mono = !in_bracket && tmono_before(t_mono, t1); /* known without the Newton search */
     if (mono) { /* the exact band's y range is [ymn, ymx]: a miss by h_max, exactly, or h_ub */
         if (ymn - (0.5 * W_e + 0.5 * L_e) >= y_hi || ymx + (0.5 * W_e + 0.5 * L_e) <= y_lo) {
             return true;

@@ -1237,13 +1237,17 @@ static double tmono_drift(const sw_tmono *tm)
  * computed psi >= -1e-15), so y(t1), y(t2) >= y_k1 less the drift, and y(t2) is at most the
  * start of the row after t2's (or the tail's start) plus the drift; both widened by
  * SW_Y_SLACK against the rounding of the computed y (state_at) and of the rows' start values
- * (fill_row's quarter waves: sin = 1, cos = 0 at their ends). False (no bound) if t1 is not in a
- * manoeuvre row after t_mono, or a number is not finite. */
+ * (fill_row's quarter waves: sin = 1, cos = 0 at their ends). And *pm_ub >= the max |psi| that
+ * psi_minmax finds over [t1, t2] when t1 is past T1 and the prefix rows end by t0 (else inf):
+ * psi is monotone in every row after T1 (r has one sign in each of T2..T6 and is 0 in the tail),
+ * so its extremes there are the rows' start values (plus 1e-12 of the peak and 1e-14 for their
+ * rounding). False (no bound) if t1 is not in a manoeuvre row after t_mono, or a number is not
+ * finite. */
 static bool band_rows_bound(const double *segs, int n, double v, double t1, double t2,
-                            const sw_tmono *tm, double *lb, double *ub)
+                            const sw_tmono *tm, double *lb, double *ub, double *pm_ub)
 {
-    int k0 = n - 7, k1, k2;
-    double t_m, eps, drift, y_a, y_b, margin;
+    int k0 = n - 7, k1, k2, k;
+    double t_m, eps, drift, y_a, y_b, margin, pm;
     if (k0 < 0) {
         return false;
     }
@@ -1266,6 +1270,24 @@ static bool band_rows_bound(const double *segs, int n, double v, double t1, doub
     margin = SW_Y_SLACK * (1.0 + fabs(y_a) + fabs(y_b)) + drift;
     *lb = y_a - margin;
     *ub = y_b + margin;
+    *pm_ub = SW_INF;
+    if (k1 > k0) {
+        pm = 0.0;
+        for (k = 0; k < k0 && pm == pm; k++) { /* the prefix rows end by t0 (< t1's row) */
+            if (!(SG(segs, k, C_T) + SG(segs, k, C_D) <= SG(segs, k0, C_T))) {
+                pm = SW_NAN;
+            }
+        }
+        for (k = k1; k <= k2 && pm == pm; k++) {
+            pm = fmax_py(pm, fabs(SG(segs, k, C_PSI)));
+            if (k < n - 1) {
+                pm = fmax_py(pm, fabs(SG(segs, k + 1, C_PSI)));
+            }
+        }
+        if (pm == pm) {
+            *pm_ub = pm + 1e-12 * fabs(SG(segs, k0 + 3, C_PSI)) + 1e-14;
+        }
+    }
     return isfinite(*lb) && isfinite(*ub) && *lb <= *ub;
 }
 
@@ -1306,7 +1328,7 @@ static bool band_misses(const double *segs, int n, double v, double t1, double t
         return ymn - half >= y_hi || ymx + half <= y_lo;
     }
     mono = !in_bracket && tmono_before(t_mono, t1); /* known without the Newton search */
-    if (mono && band_rows_bound(segs, n, v, t1, t2, t_mono, &lb, &ub)) {
+    if (mono && band_rows_bound(segs, n, v, t1, t2, t_mono, &lb, &ub, &pm)) {
         /* lb <= y1, y2 <= ub: the tests below by the h_max and h_ub bands are monotone in
          * ymn, ymx and their slack (at most that of max(|lb|, |ub|)): if they pass on the
          * bounds they pass on the values, which need not be computed */
@@ -1316,6 +1338,15 @@ static bool band_misses(const double *segs, int n, double v, double t1, double t
         if (lb - (0.5 * W_e + 0.5 * L_e) >= y_hi || ub + (0.5 * W_e + 0.5 * L_e) <= y_lo
             || lb - h_ub - slack >= y_hi || ub + h_ub + slack <= y_lo) {
             return true;
+        }
+        /* the last test below (mono: psi_minmax's pm <= pm_ub, sin x <= min(x, 1), its half
+         * width at most h_ub of pm_ub): passing on the bounds, it passes on the values, and
+         * then the h_lb test before it (h_lb <= that half width) does not answer no */
+        if (pm < SW_INF) {
+            h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm, 1.0) + 1e-9);
+            if (lb - h_ub >= y_hi || ub + h_ub <= y_lo) {
+                return true;
+            }
         }
     }
     state_at(segs, n, v, t1, &y1, &p1, &r_);

@@ -1228,67 +1228,87 @@ static double tmono_drift(const sw_tmono *tm)
                     + 1e-12 * fabs(SG(tm->segs, tm->k0 + 3, C_PSI))) * T_CAP;
 }
 
-/* band_rows_bound: bounds lb <= y(t1), y(t2) <= ub (eq. 16) of a path of n rows whose last
- * seven are an eq. (15) manoeuvre (rows k0 = n - 7 .. n - 1: T1..T6, tail), over [t1, t2] after
- * t_mono, from the rows' start values alone (no trigonometry): t1 lies in manoeuvre row k1 (the
- * row state_at evaluates, locate) starting at or after t_mono, and from there y is
- * nondecreasing (psi >= 0 through T1..T3 after t_mono, then falls over T4..T6 to psi_end: see
- * man_t_mono, path_props) but for psi's rounding residue (tmono_drift's, and 1e-14 for a
- * computed psi >= -1e-15), so y(t1), y(t2) >= y_k1 less the drift, and y(t2) is at most the
- * start of the row after t2's (or the tail's start) plus the drift; both widened by
- * SW_Y_SLACK against the rounding of the computed y (state_at) and of the rows' start values
- * (fill_row's quarter waves: sin = 1, cos = 0 at their ends). And *pm_ub >= the max |psi| that
- * psi_minmax finds over [t1, t2] when t1 is past T1 and the prefix rows end by t0 (else inf):
- * psi is monotone in every row after T1 (r has one sign in each of T2..T6 and is 0 in the tail),
- * so its extremes there are the rows' start values (plus 1e-12 of the peak and 1e-14 for their
- * rounding). False (no bound) if t1 is not in a manoeuvre row after t_mono, or a number is not
- * finite. */
-static bool band_rows_bound(const double *segs, int n, double v, double t1, double t2,
-                            const sw_tmono *tm, double *lb, double *ub, double *pm_ub)
+/* rows_band: bounds lb <= y <= ub and |psi| <= *pm_o (eq. 16) over [t_from, t_to] of a path
+ * of n rows whose last seven are an eq. (15) manoeuvre (rows k0 = n - 7 ..: T1..T6, tail) and
+ * whose prefix rows end by its start t_k0 <= t_from, from the rows' start values alone (no
+ * trigonometry): in T2..T6 r keeps one sign, so psi is monotone, between the row's start value
+ * and the next's; in T1 (r = a sin + c) psi is monotone unless a and c differ in sign, and then
+ * within v |c| T/4 of its start value on the side of c (the sine term's integral has the sign of
+ * a); the tail is a straight line. In a row where psi stays >= 0 (<= 0) y is monotone, between
+ * the row's start value and the next's; otherwise y stays within v |psi|max d of its start
+ * value on each side. Widened by SW_Y_SLACK and 1e-12 of psi's scale against the rounding of the
+ * rows' start values (fill_row's quarter waves) and of the computed y and psi. False (no bound)
+ * if the path has not that form or a number is not finite. */
+static bool rows_band(const double *segs, int n, double v, double t_from, double t_to,
+                      double *lb, double *ub, double *pm_o)
 {
-    int k0 = n - 7, k1, k2, k;
-    double t_m, eps, drift, y_a, y_b, margin, pm;
-    if (k0 < 0) {
+    int k0 = n - 7, k;
+    double lo = SW_INF, hi = -SW_INF, pm = 0.0, ps;
+    double t_k, d, pa, pb, plo, phi, ya, yb, ylo, yhi, a, c, q, e;
+    if (k0 < 0 || !(t_from >= SG(segs, k0, C_T)) || !(t_from <= t_to)) {
         return false;
     }
-    k1 = locate(segs, n, t1);
-    if (k1 < k0) {
-        return false;
+    for (k = 0; k < k0; k++) {
+        if (!(SG(segs, k, C_T) + SG(segs, k, C_D) <= SG(segs, k0, C_T))) {
+            return false;
+        }
     }
-    t_m = tm->known ? tm->val : tm->hi; /* t_mono <= hi (psi_zero's bracket) */
-    if (!(SG(segs, k1, C_T) >= t_m)) {
-        return false;
+    /* psi's scale (its start, T1's end, the peak at T3's end) for the rounding terms */
+    ps = fabs(SG(segs, k0, C_PSI)) + fabs(SG(segs, k0 + 1, C_PSI)) + fabs(SG(segs, k0 + 3, C_PSI));
+    k = k0;
+    while (k < n - 1 && SG(segs, k + 1, C_T) < t_from) { /* rows ending before t_from */
+        k += 1;
     }
-    k2 = k1;
-    while (k2 < n - 1 && !(t2 < SG(segs, k2, C_T) + SG(segs, k2, C_D))) {
-        k2 += 1; /* locate(t2): t2 >= t1, so not before k1 */
-    }
-    eps = fabs(SG(segs, n - 1, C_PSI)) + 1e-12 * fabs(SG(segs, k0 + 3, C_PSI)) + 1e-14;
-    drift = v * eps * T_CAP;
-    y_a = SG(segs, k1, C_Y);
-    y_b = k2 < n - 1 ? SG(segs, k2 + 1, C_Y) : SG(segs, n - 1, C_Y);
-    margin = SW_Y_SLACK * (1.0 + fabs(y_a) + fabs(y_b)) + drift;
-    *lb = y_a - margin;
-    *ub = y_b + margin;
-    *pm_ub = SW_INF;
-    if (k1 > k0) {
-        pm = 0.0;
-        for (k = 0; k < k0 && pm == pm; k++) { /* the prefix rows end by t0 (< t1's row) */
-            if (!(SG(segs, k, C_T) + SG(segs, k, C_D) <= SG(segs, k0, C_T))) {
-                pm = SW_NAN;
+    for (; k < n; k++) {
+        t_k = SG(segs, k, C_T);
+        if (t_k > t_to) {
+            break;
+        }
+        d = SG(segs, k, C_D);
+        pa = SG(segs, k, C_PSI);
+        ya = SG(segs, k, C_Y);
+        if (k == n - 1) { /* the tail: y = y_k + v psi_k tau, tau <= t_to - t_k */
+            yb = ya + v * pa * fmax_py(t_to - t_k, 0.0);
+            lo = fmin_py(lo, fmin_py(ya, yb));
+            hi = fmax_py(hi, fmax_py(ya, yb));
+            pm = fmax_py(pm, fabs(pa));
+            break;
+        }
+        pb = SG(segs, k + 1, C_PSI);
+        yb = SG(segs, k + 1, C_Y);
+        plo = fmin_py(pa, pb);
+        phi = fmax_py(pa, pb);
+        if (k == k0) {
+            a = SG(segs, k, C_A);
+            c = SG(segs, k, C_C);
+            q = v * fabs(c) * d;
+            if (a > 0.0 && c < 0.0) {
+                plo = fmin_py(plo, pa - q);
+            } else if (a < 0.0 && c > 0.0) {
+                phi = fmax_py(phi, pa + q);
+            } else if (!(a == 0.0 || c == 0.0 || (a > 0.0) == (c > 0.0))) {
+                return false; /* not finite */
             }
         }
-        for (k = k1; k <= k2 && pm == pm; k++) {
-            pm = fmax_py(pm, fabs(SG(segs, k, C_PSI)));
-            if (k < n - 1) {
-                pm = fmax_py(pm, fabs(SG(segs, k + 1, C_PSI)));
-            }
+        if (plo >= 0.0) {
+            ylo = ya;
+            yhi = yb;
+        } else if (phi <= 0.0) {
+            ylo = yb;
+            yhi = ya;
+        } else {
+            ylo = fmin_py(ya, yb) + v * plo * d;
+            yhi = fmax_py(ya, yb) + v * phi * d;
         }
-        if (pm == pm) {
-            *pm_ub = pm + 1e-12 * fabs(SG(segs, k0 + 3, C_PSI)) + 1e-14;
-        }
+        lo = fmin_py(lo, ylo);
+        hi = fmax_py(hi, yhi);
+        pm = fmax_py(pm, fmax_py(fabs(plo), fabs(phi)));
     }
-    return isfinite(*lb) && isfinite(*ub) && *lb <= *ub;
+    e = SW_Y_SLACK * (1.0 + fabs(lo) + fabs(hi)) + v * 1e-12 * (1.0 + ps) * (t_to + T_CAP);
+    *lb = lo - e;
+    *ub = hi + e;
+    *pm_o = pm + 1e-12 * (1.0 + ps);
+    return isfinite(*lb) && isfinite(*ub) && isfinite(*pm_o) && *lb <= *ub;
 }
 
 /* band_misses: does the footprint's lateral band over [t1, t2] miss the polygon's [y_lo, y_hi]
@@ -1313,6 +1333,20 @@ static bool band_misses(const double *segs, int n, double v, double t1, double t
     bool bounds = pm_loc >= 0.0 && L_e >= 0.0 && t1 <= t2;
     bool in_bracket = !t_mono->known && t_mono->lo <= t1 && t1 < t_mono->hi;
     bool mono;
+    if (L_e >= 0.0 && W_e >= 0.0 && rows_band(segs, n, v, t1, t2, &lb, &ub, &pm)) {
+        /* whichever way the tests below go, they compute y at points of [t1, t2] (within
+         * [lb, ub] to its rounding, which lb, ub cover) and a half width of at most W/2 + L/2
+         * min(pm', 1) for a heading bound pm' over [t1, t2] (pm_loc's, the psi_minmax or
+         * envelope extremes: all within pm, or pm_loc and 1e-12): a band that misses by that
+         * is a miss, and their only no is a band that does not */
+        if (pm_loc >= 0.0) {
+            pm = fmin_py(pm, pm_loc + 1e-12 * (1.0 + pm_loc));
+        }
+        h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm, 1.0) + 1e-9);
+        if (lb - h_ub >= y_hi || ub + h_ub <= y_lo) {
+            return true;
+        }
+    }
     if (!bounds) {
         if (tmono_before(t_mono, t1)) {
             state_at(segs, n, v, t1, &y1, &p1, &r_);
@@ -1328,27 +1362,6 @@ static bool band_misses(const double *segs, int n, double v, double t1, double t
         return ymn - half >= y_hi || ymx + half <= y_lo;
     }
     mono = !in_bracket && tmono_before(t_mono, t1); /* known without the Newton search */
-    if (mono && band_rows_bound(segs, n, v, t1, t2, t_mono, &lb, &ub, &pm)) {
-        /* lb <= y1, y2 <= ub: the tests below by the h_max and h_ub bands are monotone in
-         * ymn, ymx and their slack (at most that of max(|lb|, |ub|)): if they pass on the
-         * bounds they pass on the values, which need not be computed */
-        h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm_loc, 1.0) + 1e-9);
-        half = fmax_py(fabs(lb), fabs(ub));
-        slack = SW_Y_SLACK * (1.0 + half + half);
-        if (lb - (0.5 * W_e + 0.5 * L_e) >= y_hi || ub + (0.5 * W_e + 0.5 * L_e) <= y_lo
-            || lb - h_ub - slack >= y_hi || ub + h_ub + slack <= y_lo) {
-            return true;
-        }
-        /* the last test below (mono: psi_minmax's pm <= pm_ub, sin x <= min(x, 1), its half
-         * width at most h_ub of pm_ub): passing on the bounds, it passes on the values, and
-         * then the h_lb test before it (h_lb <= that half width) does not answer no */
-        if (pm < SW_INF) {
-            h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm, 1.0) + 1e-9);
-            if (lb - h_ub >= y_hi || ub + h_ub <= y_lo) {
-                return true;
-            }
-        }
-    }
     state_at(segs, n, v, t1, &y1, &p1, &r_);
     state_at(segs, n, v, t2, &y2, &p2, &r_);
     ymn = fmin_py(y1, y2);
@@ -1724,7 +1737,13 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
     } else {
         /* y's exact range (envelope, its Newton searches), unless bounds on it keep it in the
          * road with SW_Y_SLACK to spare (man_y_bounds): then the exact range is in the road */
-        if (man_y_bounds(segs, n_pre, v, t0, &t_mono, &lb, &hb)) {
+        if (rows_band(segs, nr, v, t0, t0 + T_CAP, &lb, &hb, &p_)) {
+            /* y_range computes y at points of [t0, t0 + T_CAP], so within [lb, hb] to its
+             * rounding (which they cover): if that is in the road, so is its range */
+            lo_ok = lb >= sp[S_YLO] - 1e-9;
+            hi_ok = hb <= sp[S_YHI] + 1e-9;
+        }
+        if (!(lo_ok && hi_ok) && man_y_bounds(segs, n_pre, v, t0, &t_mono, &lb, &hb)) {
             slack = SW_Y_SLACK * (1.0 + fabs(lb) + fabs(hb));
             lo_ok = lb - slack >= sp[S_YLO] - 1e-9;
             hi_ok = hb + slack <= sp[S_YHI] + 1e-9;

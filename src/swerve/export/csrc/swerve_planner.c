@@ -1433,11 +1433,13 @@ static void man_r_ends(const double *segs, int k0, double *rend)
  * at its midpoint, lengthened by the motion and widened by a bound on the rotation and the
  * curvature over the interval; an interval that touches a polygon is tested by the exact lateral
  * band of the footprint over it and halved until the widening is below tol, where a touch is a
- * collision. t_mono: y nondecreasing from then on; psi_pk: max |psi|; rend: r_ends. */
+ * collision. t_mono: y nondecreasing from then on; psi_pk: max |psi|; rend: r_ends, of the
+ * rows before man_k0 (>= 0: an eq. 15 manoeuvre's first row, whose r_ends man_r_ends fills when
+ * a station interval first needs them; -1: all filled). */
 static bool path_clear_w(const double *segs, int n, double v, double L_e, double W_e,
                          double tol, double *P, double *meta, int K,
                          sw_tmono *t_mono,
-                         double psi_pk, const double *rend, double *stack,
+                         double psi_pk, double *rend, int man_k0, double *stack,
                          swerve_planner_counts *cn)
 {
     double ta, tb, pm, s0, s1, piece, t1, t2, h, tm, y, psi, r_, rl, vrh;
@@ -1454,6 +1456,10 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
         if (band_misses(segs, n, v, ta, tb, t_mono, psi_pk, W_e, L_e, MT(meta, k, 4),
                         MT(meta, k, 5))) {
             continue;
+        }
+        if (man_k0 >= 0) { /* the manoeuvre rows' r_ends, now needed */
+            man_r_ends(segs, man_k0, rend);
+            man_k0 = -1;
         }
         /* initial intervals: the window cut at segment ends, pieces of <= PIECE_S inside each
          * curved segment, one piece over the straight tail */
@@ -1568,13 +1574,14 @@ static bool steerable(const double *segs, int n_pre, int nr, int cs, double rate
     return cs != 0 && man_rho_rate(segs, n_pre, nr) <= rate_max * (1.0 + 1e-9);
 }
 
-/* _cand: solve one candidate (eq. 15-16) and fill its path (prefix, T1..T6, tail) into segs;
+/* _cand: solve one candidate (eq. 15-16) and fill its path (prefix, T1..T6, tail) into segs
+ * (wk->segs, whose prefix rows both_sides wrote for the side: they are the same for all);
  * its case (the rows' count in *nr, the solution in m[4]: rho1, rho2, T12, T22). */
 static int cand(const double *pre, int n_pre, const double *sp, double T, double y_lim,
                 double *segs, double *m, int *nr, swerve_planner_work *wk)
 {
     double t0 = sp[S_T0], y0 = sp[S_Y0], psi0 = sp[S_PSI0], r0 = sp[S_R0], v = sp[S_V];
-    int cs, k, c;
+    int cs;
     wk->counts.solves += 1;
     cs = solve(y0, psi0, r0, v, T, y_lim, sp[S_R1], sp[S_R2], false, &wk->memo, &m[0], &m[1],
                &m[2], &m[3]);
@@ -1582,11 +1589,7 @@ static int cand(const double *pre, int n_pre, const double *sp, double T, double
         *nr = 0;
         return 0;
     }
-    for (k = 0; k < n_pre; k++) {
-        for (c = 0; c < NCOL; c++) {
-            SG(segs, k, c) = SG(pre, k, c);
-        }
-    }
+    (void)pre; /* the prefix rows: in segs already (both_sides writes them once a side) */
     *nr = fill_maneuver(segs, n_pre, t0, y0, psi0, r0, v, T, m[0], m[1], m[2], m[3]);
     return cs;
 }
@@ -1761,15 +1764,14 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
     return ok;
 }
 
-/* _clear: path_clear_w of a candidate's rows against polygons P, meta (its r_ends filled
- * first): Algorithm 1's collision check (eq. 14). */
+/* _clear: path_clear_w of a candidate's rows against polygons P, meta (the manoeuvre's r_ends
+ * filled when first needed): Algorithm 1's collision check (eq. 14). */
 static bool clear_(const double *segs, int nr, int n_pre, int K, const double *sp,
                    swerve_planner_work *wk, double *P, double *meta, double pk,
                    sw_tmono *t_mono)
 {
-    man_r_ends(segs, n_pre, wk->rend);
     return path_clear_w(segs, nr, sp[S_V], sp[S_LE], sp[S_WE], sp[S_TOL], P, meta, K, t_mono,
-                        pk, wk->rend, wk->stack, &wk->counts);
+                        pk, wk->rend, n_pre, wk->stack, &wk->counts);
 }
 
 /* _polygons: collision polygons of every obstacle for a path of heading peak pk (eq. 12-14). */
@@ -1786,17 +1788,19 @@ static void polygons(const double *obs, int K, const double *sp, double pk, doub
 
 /* _cand_ok: is candidate (T, y_lim) of Algorithm 1 solvable (eq. 15-16), steerable, inside the
  * road and collision free (eq. 14)? A heading peak beyond the extreme's (S_PSICAP, whose
- * polygons are in wk->P) needs its own, larger windows (wk->Pt). */
+ * polygons are in wk->P) needs its own, larger windows (wk->Pt). Its solve into sol (case,
+ * rho1, rho2, T12, T22). */
 static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, const double *sp,
-                    swerve_planner_work *wk, double T, double y_lim)
+                    swerve_planner_work *wk, double T, double y_lim, double *sol)
 {
     double *segs = wk->segs;
-    double m[4], pk;
+    double *m = sol + 1, pk;
     sw_tmono t_mono;
     double *P, *meta;
     int cs, nr;
     bool ok;
     cs = cand(pre, n_pre, sp, T, y_lim, segs, m, &nr, wk);
+    sol[0] = (double)cs;
     if (!steerable(segs, n_pre, nr, cs, sp[S_RATE])) {
         return false;
     }
@@ -1949,20 +1953,24 @@ static void cand_at(const double *sp, double T_min, int kk, int j, double *T, do
 }
 
 /* _search: Algorithm 1's search: (last candidate of the collision-free prefix, candidates
- * computed incl. c_0). search 0: linear (the paper), c_1, c_2, ... up to the first failure;
- * 1: bisection for the end of that prefix, first probing the last candidate. */
+ * computed incl. c_0; its solve in best_sol, if not c_0). search 0: linear (the paper), c_1,
+ * c_2, ... up to the first failure; 1: bisection for the end of that prefix, first probing the
+ * last candidate. */
 static int search_(const double *pre, int n_pre, const double *obs, int K, const double *sp,
                    swerve_planner_work *wk, double T_min, int kk, int nseq, int search,
-                   int *n_it_o)
+                   int *n_it_o, double *best_sol)
 {
-    int n_it = 1, lo = 0, hi = nseq;
+    int n_it = 1, lo = 0, hi = nseq, i;
     int j = search == 0 ? 1 : nseq - 1;
-    double T, y_lim;
+    double T, y_lim, sol[5];
     while (hi - lo > 1) {
         n_it += 1;
         cand_at(sp, T_min, kk, j, &T, &y_lim);
-        if (cand_ok(pre, n_pre, obs, K, sp, wk, T, y_lim)) {
+        if (cand_ok(pre, n_pre, obs, K, sp, wk, T, y_lim, sol)) {
             lo = j;
+            for (i = 0; i < 5; i++) {
+                best_sol[i] = sol[i];
+            }
         } else {
             hi = j;
         }
@@ -1978,7 +1986,7 @@ static int search_(const double *pre, int n_pre, const double *obs, int K, const
 static void algorithm1(const double *pre, int n_pre, const double *obs, int K, double *sp,
                        int n_max, int search, swerve_planner_work *wk, double *out)
 {
-    double T_min, Tb, yb, m[4], pk;
+    double T_min, Tb, yb, m[4], pk, sol[5];
     sw_tmono t_mono;
     int i, kk, nseq, best, n_it, cs, nr;
     bool ok0;
@@ -1989,15 +1997,28 @@ static void algorithm1(const double *pre, int n_pre, const double *obs, int K, d
     out[SWERVE_O_YSH] = sp[S_YSH];
     work_init(pre, n_pre, K, wk);
     prefix_psi(pre, n_pre, sp);
+
     ok0 = extreme(pre, n_pre, obs, K, sp, wk, out, &T_min);
     if (!ok0) {
         return;
     }
     nseq = sequence(sp, T_min, n_max, &kk);
     out[SWERVE_O_NSEQ] = (double)nseq;
-    best = search_(pre, n_pre, obs, K, sp, wk, T_min, kk, nseq, search, &n_it);
+    best = search_(pre, n_pre, obs, K, sp, wk, T_min, kk, nseq, search, &n_it, sol);
     cand_at(sp, T_min, kk, best, &Tb, &yb);
-    cs = cand(pre, n_pre, sp, Tb, yb, wk->segs, m, &nr, wk);
+    if (best == 0) { /* the answer's solve, as found: c_0's (extreme) or the search's */
+        sol[0] = out[SWERVE_O_XCASE];
+        sol[1] = out[SWERVE_O_XR1];
+        sol[2] = out[SWERVE_O_XR2];
+        sol[3] = out[SWERVE_O_XT12];
+        sol[4] = out[SWERVE_O_XT22];
+    }
+    cs = (int)sol[0];
+    for (i = 0; i < 4; i++) {
+        m[i] = sol[i + 1];
+    }
+    nr = fill_maneuver(wk->segs, n_pre, sp[S_T0], sp[S_Y0], sp[S_PSI0], sp[S_R0], sp[S_V], Tb,
+                       m[0], m[1], m[2], m[3]);
     out[SWERVE_O_FOUND] = 1.0;
     out[SWERVE_O_T] = Tb;
     out[SWERVE_O_Y] = yb;
@@ -2399,6 +2420,7 @@ static void both_sides(const double *ego, const double *road, const double *cfg,
         }
         sg = side == 0 ? 1.0 : -1.0;
         mirror_rows(pre, n_pre, sg, pre_n);
+        mirror_rows(pre, n_pre, sg, wk->segs); /* every candidate's prefix rows (cand) */
         for (j = 0; j < K; j++) {
             obs_n[ON * j + 3] = sg * obs[ON * j + 3];
             obs_n[ON * j + 5] = sg * obs[ON * j + 5];
@@ -2583,7 +2605,7 @@ static bool clear_at(const double *segs, int n, const double *fp, double *row, d
     build_poly(row, ys, v, L_e, e, T_CAP, wk->P, wk->meta, 0);
     r_ends(segs, n, wk->rend);
     return path_clear_w(segs, n, v, L_e, W_e, tol, wk->P, wk->meta, 1, &t_mono, pk, wk->rend,
-                        wk->stack, &wk->counts);
+                        -1, wk->stack, &wk->counts);
 }
 
 /* _steer_point: smallest gap (to 2 cm) at which this path clears the obstacle (last point to

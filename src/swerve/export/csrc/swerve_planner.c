@@ -1255,7 +1255,7 @@ static bool rows_band(const double *segs, int n, double v, double t_from, double
     }
     /* psi's scale (its start, T1's end, the peak at T3's end) for the rounding terms */
     ps = fabs(SG(segs, k0, C_PSI)) + fabs(SG(segs, k0 + 1, C_PSI)) + fabs(SG(segs, k0 + 3, C_PSI));
-    k = k0;
+    k = SG(segs, n - 1, C_T) < t_from ? n - 1 : k0; /* a window in the tail: its row alone */
     while (k < n - 1 && SG(segs, k + 1, C_T) < t_from) { /* rows ending before t_from */
         k += 1;
     }

@@ -1324,16 +1324,18 @@ static bool rows_band(const double *segs, int n, double v, double t_from, double
  * envelope); with x - x^3/6 <= sin x <= min(x, 1) on [0, pi/2], its half width is at least h_lb
  * = W/2 + L/2 (p - p^3/6) and at most h_ub = W/2 + L/2 min(pm_loc, 1) (less and plus 1e-9 for
  * sin's rounding, < 1 ulp, and the rounding of p), and at most h_max = W/2 + L/2 exactly (sin
- * <= 1, rounding monotone). Each test keeps SW_Y_SLACK to spare against the rounding of y. */
+ * <= 1, rounding monotone). Each test keeps SW_Y_SLACK to spare against the rounding of y.
+ * rows: first the bounds of rows_band (worth it for a polygon's whole window; a station
+ * interval that touched the polygon is seldom decided by them). */
 static bool band_misses(const double *segs, int n, double v, double t1, double t2,
                         sw_tmono *t_mono, double pm_loc, double W_e, double L_e, double y_lo,
-                        double y_hi)
+                        double y_hi, bool rows)
 {
     double y1, y2, p1, p2, r_, pmin, pmax, ymn, ymx, pm, half, lb, ub, slack, h_ub, h_lb;
     bool bounds = pm_loc >= 0.0 && L_e >= 0.0 && t1 <= t2;
     bool in_bracket = !t_mono->known && t_mono->lo <= t1 && t1 < t_mono->hi;
     bool mono;
-    if (L_e >= 0.0 && W_e >= 0.0 && rows_band(segs, n, v, t1, t2, &lb, &ub, &pm)) {
+    if (rows && L_e >= 0.0 && W_e >= 0.0 && rows_band(segs, n, v, t1, t2, &lb, &ub, &pm)) {
         /* whichever way the tests below go, they compute y at points of [t1, t2] (within
          * [lb, ub] to its rounding, which lb, ub cover) and a half width of at most W/2 + L/2
          * min(pm', 1) for a heading bound pm' over [t1, t2] (pm_loc's, the psi_minmax or
@@ -1454,7 +1456,7 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
         ta = MT(meta, k, 6);
         tb = MT(meta, k, 7);
         if (band_misses(segs, n, v, ta, tb, t_mono, psi_pk, W_e, L_e, MT(meta, k, 4),
-                        MT(meta, k, 5))) {
+                        MT(meta, k, 5), true)) {
             continue;
         }
         if (man_k0 >= 0) { /* the manoeuvre rows' r_ends, now needed */
@@ -1510,7 +1512,7 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
             if (rect_hits_poly(cx, y, cos(psi), sin(psi), 0.5 * L_e + dlon, 0.5 * W_e + dlat, P,
                                meta, k)) {
                 if (band_misses(segs, n, v, t1, t2, t_mono, pm, W_e, L_e, MT(meta, k, 4),
-                                MT(meta, k, 5))) {
+                                MT(meta, k, 5), false)) {
                     continue;
                 }
                 if (dlat <= tol || h < 1e-6 || sp + 2 > STACK) {

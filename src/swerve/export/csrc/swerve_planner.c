@@ -13,8 +13,10 @@
  * when a test needs it (t_mono's Newton search, sw_tmono), and a few tests are decided first by
  * bounds that clear them with SW_Y_SLACK (1e-6 m) to spare against rounding (the computed y is
  * within ~1e-13 m of the true one), the exact value otherwise (judge's road check,
- * band_misses): every decision, and so every output, is the original's (bit for bit on the tests'
- * cases).
+ * band_misses; rows_band bounds y and psi over a window from the manoeuvre rows' start values,
+ * no trigonometry): every decision, and so every output, is the original's (bit for bit on the
+ * tests' cases). A candidate's prefix rows are written once a side, its r_ends only when a
+ * station interval needs them, and the answer's solve is the search's (not repeated).
  *
  * Frame (relative): t = 0 is the planning instant, s = 0 the ego front bumper at t = 0, y
  * lateral (left +); the ego footprint centre is at (v t - L/2, y(t)), heading psi(t) relative to
@@ -1335,15 +1337,13 @@ static bool band_misses(const double *segs, int n, double v, double t1, double t
     bool bounds = pm_loc >= 0.0 && L_e >= 0.0 && t1 <= t2;
     bool in_bracket = !t_mono->known && t_mono->lo <= t1 && t1 < t_mono->hi;
     bool mono;
-    if (rows && L_e >= 0.0 && W_e >= 0.0 && rows_band(segs, n, v, t1, t2, &lb, &ub, &pm)) {
+    if (rows && bounds && W_e >= 0.0 && rows_band(segs, n, v, t1, t2, &lb, &ub, &pm)) {
         /* whichever way the tests below go, they compute y at points of [t1, t2] (within
          * [lb, ub] to its rounding, which lb, ub cover) and a half width of at most W/2 + L/2
          * min(pm', 1) for a heading bound pm' over [t1, t2] (pm_loc's, the psi_minmax or
          * envelope extremes: all within pm, or pm_loc and 1e-12): a band that misses by that
-         * is a miss, and their only no is a band that does not */
-        if (pm_loc >= 0.0) {
-            pm = fmin_py(pm, pm_loc + 1e-12 * (1.0 + pm_loc));
-        }
+         * is a miss, and their only no is a band that does not (h_lb below is less) */
+        pm = fmin_py(pm, pm_loc + 1e-12 * (1.0 + pm_loc));
         h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm, 1.0) + 1e-9);
         if (lb - h_ub >= y_hi || ub + h_ub <= y_lo) {
             return true;
@@ -1363,12 +1363,12 @@ static bool band_misses(const double *segs, int n, double v, double t1, double t
         half = 0.5 * W_e + 0.5 * L_e * sin(fmin_py(pm, 0.5 * SW_PI));
         return ymn - half >= y_hi || ymx + half <= y_lo;
     }
-    mono = !in_bracket && tmono_before(t_mono, t1); /* known without the Newton search */
     state_at(segs, n, v, t1, &y1, &p1, &r_);
     state_at(segs, n, v, t2, &y2, &p2, &r_);
     ymn = fmin_py(y1, y2);
     ymx = fmax_py(y1, y2);
     slack = SW_Y_SLACK * (1.0 + fabs(ymn) + fabs(ymx));
+    mono = !in_bracket && tmono_before(t_mono, t1); /* known without the Newton search */
     if (mono) { /* the exact band's y range is [ymn, ymx]: a miss by h_max, exactly, or h_ub */
         if (ymn - (0.5 * W_e + 0.5 * L_e) >= y_hi || ymx + (0.5 * W_e + 0.5 * L_e) <= y_lo) {
             return true;
@@ -1741,7 +1741,8 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
         }
     } else {
         /* y's exact range (envelope, its Newton searches), unless bounds on it keep it in the
-         * road with SW_Y_SLACK to spare (man_y_bounds): then the exact range is in the road */
+         * road with SW_Y_SLACK to spare (rows_band, man_y_bounds): then the exact range is in
+         * the road */
         if (rows_band(segs, nr, v, t0, t0 + T_CAP, &lb, &hb, &p_)) {
             /* y_range computes y at points of [t0, t0 + T_CAP], so within [lb, hb] to its
              * rounding (which they cover): if that is in the road, so is its range */
@@ -1999,7 +2000,6 @@ static void algorithm1(const double *pre, int n_pre, const double *obs, int K, d
     out[SWERVE_O_YSH] = sp[S_YSH];
     work_init(pre, n_pre, K, wk);
     prefix_psi(pre, n_pre, sp);
-
     ok0 = extreme(pre, n_pre, obs, K, sp, wk, out, &T_min);
     if (!ok0) {
         return;

@@ -792,12 +792,14 @@ static void psi_minmax(const double *segs, int n, double v, double t_from, doubl
 
 /* man_psi: signed (min psi, max psi) of the eq. (15) manoeuvre rows k0..k0+6 (T1..T6, tail),
  * closed form: the zeros of r in T3, T4, T6 are at their ends; only T1 (rho0 -> rho1) may have
- * one inside, at sin(w tau) = -rho0 / (rho1 - rho0). */
-static void man_psi(const double *segs, int k0, double v, double *pmin_o, double *pmax_o)
+ * one inside, at sin(w tau) = -rho0 / (rho1 - rho0): that tau in *tz_o (NaN if none). */
+static void man_psi(const double *segs, int k0, double v, double *pmin_o, double *pmax_o,
+                    double *tz_o)
 {
     double pmin = SW_INF, pmax = -SW_INF;
     double p, a, c, z, w, tau;
     int k;
+    *tz_o = SW_NAN;
     for (k = k0; k < k0 + 7; k++) {
         p = SG(segs, k, C_PSI);
         pmin = fmin_py(pmin, p);
@@ -810,6 +812,7 @@ static void man_psi(const double *segs, int k0, double v, double *pmin_o, double
         if (0.0 < z && z < 1.0) {
             w = SG(segs, k0, C_W);
             tau = asin(z) / w;
+            *tz_o = tau;
             p = SG(segs, k0, C_PSI) + v * (a * (1.0 - cos(w * tau)) / w + c * tau);
             pmin = fmin_py(pmin, p);
             pmax = fmax_py(pmax, p);
@@ -1608,11 +1611,12 @@ static bool in_road(const double *segs, int nr, double v, double t0, double y_lo
 /* man_t_mono: time from which psi >= 0 for good (y nondecreasing) on an eq. (15) manoeuvre
  * with rho1, rho2 >= 0, or inf: psi falls (if rho0 < 0) then rises through T1..T3 and falls to
  * exactly 0 over T4..T6, so it has at most one upward zero, found in its segment (Newton, left
- * to the first comparison that needs it: sw_tmono). pmin: man_psi's minimum of psi. */
+ * to the first comparison that needs it: sw_tmono). pmin: man_psi's minimum of psi, tz: its
+ * T1 zero of r (the same test and value as asin(-c / a) / w here). */
 static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin,
-                           double t_pmin, double pmin)
+                           double t_pmin, double pmin, double tz)
 {
-    double d, a_, a, c, pa, pb;
+    double d, a_, pa, pb;
     sw_tmono tm;
     int k;
     if (SG(segs, k0 + 1, C_C) < 0.0 || SG(segs, k0 + 4, C_C) > 0.0) {
@@ -1628,12 +1632,8 @@ static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin
         if (SG(segs, k, C_PSI) < 0.0 || k == k0) {
             d = SG(segs, k, C_D);
             a_ = 0.0;
-            if (k == k0) { /* start after T1's minimum of psi */
-                a = SG(segs, k0, C_A);
-                c = SG(segs, k0, C_C);
-                if (a != 0.0 && 0.0 < -c / a && -c / a < 1.0) {
-                    a_ = asin(-c / a) / SG(segs, k0, C_W);
-                }
+            if (k == k0 && tz == tz) { /* start after T1's minimum of psi: asin(-c / a) / w */
+                a_ = tz;
             }
             pa = psi_seg(segs, k, v, a_);
             pb = psi_seg(segs, k, v, d);
@@ -1713,11 +1713,11 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
                   sw_tmono *t_mono_o)
 {
     double v = sp[S_V], t0 = sp[S_T0], pre_pmin = sp[S_PREPMIN], pre_pmax = sp[S_PREPMAX];
-    double pmin, pmax, y_a, y_b, lo, hi, p_, r_, lb, hb, slack;
+    double pmin, pmax, y_a, y_b, lo, hi, p_, r_, lb, hb, slack, tz;
     sw_tmono t_mono;
     bool ok, lo_ok = false, hi_ok = false; /* lo, hi in the road by a bound (then not computed) */
-    man_psi(segs, n_pre, v, &pmin, &pmax);
-    t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0, pmin);
+    man_psi(segs, n_pre, v, &pmin, &pmax, &tz);
+    t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0, pmin, tz);
     y_a = SG(segs, n_pre, C_Y);
     y_b = SG(segs, n_pre + 6, C_Y);
     if (pmin >= -1e-15) { /* y nondecreasing after t0 */

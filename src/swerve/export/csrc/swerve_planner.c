@@ -13,8 +13,10 @@
  * when a test needs it (t_mono's Newton search, sw_tmono), and a few tests are decided first by
  * bounds that clear them with SW_Y_SLACK (1e-6 m) to spare against rounding (the computed y is
  * within ~1e-13 m of the true one), the exact value otherwise (judge's road check,
- * band_misses): every decision, and so every output, is the original's (bit for bit on the tests'
- * cases).
+ * band_misses; rows_band bounds y and psi over a window from the manoeuvre rows' start values,
+ * no trigonometry): every decision, and so every output, is the original's (bit for bit on the
+ * tests' cases). A candidate's prefix rows are written once a side, its r_ends only when a
+ * station interval needs them, and the answer's solve is the search's (not repeated).
  *
  * Frame (relative): t = 0 is the planning instant, s = 0 the ego front bumper at t = 0, y
  * lateral (left +); the ego footprint centre is at (v t - L/2, y(t)), heading psi(t) relative to
@@ -790,12 +792,14 @@ static void psi_minmax(const double *segs, int n, double v, double t_from, doubl
 
 /* man_psi: signed (min psi, max psi) of the eq. (15) manoeuvre rows k0..k0+6 (T1..T6, tail),
  * closed form: the zeros of r in T3, T4, T6 are at their ends; only T1 (rho0 -> rho1) may have
- * one inside, at sin(w tau) = -rho0 / (rho1 - rho0). */
-static void man_psi(const double *segs, int k0, double v, double *pmin_o, double *pmax_o)
+ * one inside, at sin(w tau) = -rho0 / (rho1 - rho0): that tau in *tz_o (NaN if none). */
+static void man_psi(const double *segs, int k0, double v, double *pmin_o, double *pmax_o,
+                    double *tz_o)
 {
     double pmin = SW_INF, pmax = -SW_INF;
     double p, a, c, z, w, tau;
     int k;
+    *tz_o = SW_NAN;
     for (k = k0; k < k0 + 7; k++) {
         p = SG(segs, k, C_PSI);
         pmin = fmin_py(pmin, p);
@@ -808,6 +812,7 @@ static void man_psi(const double *segs, int k0, double v, double *pmin_o, double
         if (0.0 < z && z < 1.0) {
             w = SG(segs, k0, C_W);
             tau = asin(z) / w;
+            *tz_o = tau;
             p = SG(segs, k0, C_PSI) + v * (a * (1.0 - cos(w * tau)) / w + c * tau);
             pmin = fmin_py(pmin, p);
             pmax = fmax_py(pmax, p);
@@ -1228,6 +1233,89 @@ static double tmono_drift(const sw_tmono *tm)
                     + 1e-12 * fabs(SG(tm->segs, tm->k0 + 3, C_PSI))) * T_CAP;
 }
 
+/* rows_band: bounds lb <= y <= ub and |psi| <= *pm_o (eq. 16) over [t_from, t_to] of a path
+ * of n rows whose last seven are an eq. (15) manoeuvre (rows k0 = n - 7 ..: T1..T6, tail) and
+ * whose prefix rows end by its start t_k0 <= t_from, from the rows' start values alone (no
+ * trigonometry): in T2..T6 r keeps one sign, so psi is monotone, between the row's start value
+ * and the next's; in T1 (r = a sin + c) psi is monotone unless a and c differ in sign, and then
+ * within v |c| T/4 of its start value on the side of c (the sine term's integral has the sign of
+ * a); the tail is a straight line. In a row where psi stays >= 0 (<= 0) y is monotone, between
+ * the row's start value and the next's; otherwise y stays within v |psi|max d of its start
+ * value on each side. Widened by SW_Y_SLACK and 1e-12 of psi's scale against the rounding of the
+ * rows' start values (fill_row's quarter waves) and of the computed y and psi. False (no bound)
+ * if the path has not that form or a number is not finite. */
+static bool rows_band(const double *segs, int n, double v, double t_from, double t_to,
+                      double *lb, double *ub, double *pm_o)
+{
+    int k0 = n - 7, k;
+    double lo = SW_INF, hi = -SW_INF, pm = 0.0, ps;
+    double t_k, d, pa, pb, plo, phi, ya, yb, ylo, yhi, a, c, q, e;
+    if (k0 < 0 || !(t_from >= SG(segs, k0, C_T)) || !(t_from <= t_to)) {
+        return false;
+    }
+    for (k = 0; k < k0; k++) {
+        if (!(SG(segs, k, C_T) + SG(segs, k, C_D) <= SG(segs, k0, C_T))) {
+            return false;
+        }
+    }
+    /* psi's scale (its start, T1's end, the peak at T3's end) for the rounding terms */
+    ps = fabs(SG(segs, k0, C_PSI)) + fabs(SG(segs, k0 + 1, C_PSI)) + fabs(SG(segs, k0 + 3, C_PSI));
+    k = SG(segs, n - 1, C_T) < t_from ? n - 1 : k0; /* a window in the tail: its row alone */
+    while (k < n - 1 && SG(segs, k + 1, C_T) < t_from) { /* rows ending before t_from */
+        k += 1;
+    }
+    for (; k < n; k++) {
+        t_k = SG(segs, k, C_T);
+        if (t_k > t_to) {
+            break;
+        }
+        d = SG(segs, k, C_D);
+        pa = SG(segs, k, C_PSI);
+        ya = SG(segs, k, C_Y);
+        if (k == n - 1) { /* the tail: y = y_k + v psi_k tau, tau <= t_to - t_k */
+            yb = ya + v * pa * fmax_py(t_to - t_k, 0.0);
+            lo = fmin_py(lo, fmin_py(ya, yb));
+            hi = fmax_py(hi, fmax_py(ya, yb));
+            pm = fmax_py(pm, fabs(pa));
+            break;
+        }
+        pb = SG(segs, k + 1, C_PSI);
+        yb = SG(segs, k + 1, C_Y);
+        plo = fmin_py(pa, pb);
+        phi = fmax_py(pa, pb);
+        if (k == k0) {
+            a = SG(segs, k, C_A);
+            c = SG(segs, k, C_C);
+            q = v * fabs(c) * d;
+            if (a > 0.0 && c < 0.0) {
+                plo = fmin_py(plo, pa - q);
+            } else if (a < 0.0 && c > 0.0) {
+                phi = fmax_py(phi, pa + q);
+            } else if (!(a == 0.0 || c == 0.0 || (a > 0.0) == (c > 0.0))) {
+                return false; /* not finite */
+            }
+        }
+        if (plo >= 0.0) {
+            ylo = ya;
+            yhi = yb;
+        } else if (phi <= 0.0) {
+            ylo = yb;
+            yhi = ya;
+        } else {
+            ylo = fmin_py(ya, yb) + v * plo * d;
+            yhi = fmax_py(ya, yb) + v * phi * d;
+        }
+        lo = fmin_py(lo, ylo);
+        hi = fmax_py(hi, yhi);
+        pm = fmax_py(pm, fmax_py(fabs(plo), fabs(phi)));
+    }
+    e = SW_Y_SLACK * (1.0 + fabs(lo) + fabs(hi)) + v * 1e-12 * (1.0 + ps) * (t_to + T_CAP);
+    *lb = lo - e;
+    *ub = hi + e;
+    *pm_o = pm + 1e-12 * (1.0 + ps);
+    return isfinite(*lb) && isfinite(*ub) && isfinite(*pm_o) && *lb <= *ub;
+}
+
 /* band_misses: does the footprint's lateral band over [t1, t2] miss the polygon's [y_lo, y_hi]
  * (_band: the y range over [t1, t2] from the end values where y is monotone, t >= t_mono, with
  * the heading bound over [t1, t2] itself, else the exact envelope (eq. 16); then the test of
@@ -1241,15 +1329,29 @@ static double tmono_drift(const sw_tmono *tm)
  * envelope); with x - x^3/6 <= sin x <= min(x, 1) on [0, pi/2], its half width is at least h_lb
  * = W/2 + L/2 (p - p^3/6) and at most h_ub = W/2 + L/2 min(pm_loc, 1) (less and plus 1e-9 for
  * sin's rounding, < 1 ulp, and the rounding of p), and at most h_max = W/2 + L/2 exactly (sin
- * <= 1, rounding monotone). Each test keeps SW_Y_SLACK to spare against the rounding of y. */
+ * <= 1, rounding monotone). Each test keeps SW_Y_SLACK to spare against the rounding of y.
+ * rows: first the bounds of rows_band (worth it for a polygon's whole window; a station
+ * interval that touched the polygon is seldom decided by them). */
 static bool band_misses(const double *segs, int n, double v, double t1, double t2,
                         sw_tmono *t_mono, double pm_loc, double W_e, double L_e, double y_lo,
-                        double y_hi)
+                        double y_hi, bool rows)
 {
     double y1, y2, p1, p2, r_, pmin, pmax, ymn, ymx, pm, half, lb, ub, slack, h_ub, h_lb;
     bool bounds = pm_loc >= 0.0 && L_e >= 0.0 && t1 <= t2;
     bool in_bracket = !t_mono->known && t_mono->lo <= t1 && t1 < t_mono->hi;
     bool mono;
+    if (rows && bounds && W_e >= 0.0 && rows_band(segs, n, v, t1, t2, &lb, &ub, &pm)) {
+        /* whichever way the tests below go, they compute y at points of [t1, t2] (within
+         * [lb, ub] to its rounding, which lb, ub cover) and a half width of at most W/2 + L/2
+         * min(pm', 1) for a heading bound pm' over [t1, t2] (pm_loc's, the psi_minmax or
+         * envelope extremes: all within pm, or pm_loc and 1e-12): a band that misses by that
+         * is a miss, and their only no is a band that does not (h_lb below is less) */
+        pm = fmin_py(pm, pm_loc + 1e-12 * (1.0 + pm_loc));
+        h_ub = 0.5 * W_e + 0.5 * L_e * (fmin_py(pm, 1.0) + 1e-9);
+        if (lb - h_ub >= y_hi || ub + h_ub <= y_lo) {
+            return true;
+        }
+    }
     if (!bounds) {
         if (tmono_before(t_mono, t1)) {
             state_at(segs, n, v, t1, &y1, &p1, &r_);
@@ -1336,11 +1438,13 @@ static void man_r_ends(const double *segs, int k0, double *rend)
  * at its midpoint, lengthened by the motion and widened by a bound on the rotation and the
  * curvature over the interval; an interval that touches a polygon is tested by the exact lateral
  * band of the footprint over it and halved until the widening is below tol, where a touch is a
- * collision. t_mono: y nondecreasing from then on; psi_pk: max |psi|; rend: r_ends. */
+ * collision. t_mono: y nondecreasing from then on; psi_pk: max |psi|; rend: r_ends, of the
+ * rows before man_k0 (>= 0: an eq. 15 manoeuvre's first row, whose r_ends man_r_ends fills when
+ * a station interval first needs them; -1: all filled). */
 static bool path_clear_w(const double *segs, int n, double v, double L_e, double W_e,
                          double tol, double *P, double *meta, int K,
                          sw_tmono *t_mono,
-                         double psi_pk, const double *rend, double *stack,
+                         double psi_pk, double *rend, int man_k0, double *stack,
                          swerve_planner_counts *cn)
 {
     double ta, tb, pm, s0, s1, piece, t1, t2, h, tm, y, psi, r_, rl, vrh;
@@ -1355,8 +1459,12 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
         ta = MT(meta, k, 6);
         tb = MT(meta, k, 7);
         if (band_misses(segs, n, v, ta, tb, t_mono, psi_pk, W_e, L_e, MT(meta, k, 4),
-                        MT(meta, k, 5))) {
+                        MT(meta, k, 5), true)) {
             continue;
+        }
+        if (man_k0 >= 0) { /* the manoeuvre rows' r_ends, now needed */
+            man_r_ends(segs, man_k0, rend);
+            man_k0 = -1;
         }
         /* initial intervals: the window cut at segment ends, pieces of <= PIECE_S inside each
          * curved segment, one piece over the straight tail */
@@ -1407,7 +1515,7 @@ static bool path_clear_w(const double *segs, int n, double v, double L_e, double
             if (rect_hits_poly(cx, y, cos(psi), sin(psi), 0.5 * L_e + dlon, 0.5 * W_e + dlat, P,
                                meta, k)) {
                 if (band_misses(segs, n, v, t1, t2, t_mono, pm, W_e, L_e, MT(meta, k, 4),
-                                MT(meta, k, 5))) {
+                                MT(meta, k, 5), false)) {
                     continue;
                 }
                 if (dlat <= tol || h < 1e-6 || sp + 2 > STACK) {
@@ -1471,13 +1579,14 @@ static bool steerable(const double *segs, int n_pre, int nr, int cs, double rate
     return cs != 0 && man_rho_rate(segs, n_pre, nr) <= rate_max * (1.0 + 1e-9);
 }
 
-/* _cand: solve one candidate (eq. 15-16) and fill its path (prefix, T1..T6, tail) into segs;
+/* _cand: solve one candidate (eq. 15-16) and fill its path (prefix, T1..T6, tail) into segs
+ * (wk->segs, whose prefix rows both_sides wrote for the side: they are the same for all);
  * its case (the rows' count in *nr, the solution in m[4]: rho1, rho2, T12, T22). */
 static int cand(const double *pre, int n_pre, const double *sp, double T, double y_lim,
                 double *segs, double *m, int *nr, swerve_planner_work *wk)
 {
     double t0 = sp[S_T0], y0 = sp[S_Y0], psi0 = sp[S_PSI0], r0 = sp[S_R0], v = sp[S_V];
-    int cs, k, c;
+    int cs;
     wk->counts.solves += 1;
     cs = solve(y0, psi0, r0, v, T, y_lim, sp[S_R1], sp[S_R2], false, &wk->memo, &m[0], &m[1],
                &m[2], &m[3]);
@@ -1485,11 +1594,7 @@ static int cand(const double *pre, int n_pre, const double *sp, double T, double
         *nr = 0;
         return 0;
     }
-    for (k = 0; k < n_pre; k++) {
-        for (c = 0; c < NCOL; c++) {
-            SG(segs, k, c) = SG(pre, k, c);
-        }
-    }
+    (void)pre; /* the prefix rows: in segs already (both_sides writes them once a side) */
     *nr = fill_maneuver(segs, n_pre, t0, y0, psi0, r0, v, T, m[0], m[1], m[2], m[3]);
     return cs;
 }
@@ -1506,11 +1611,12 @@ static bool in_road(const double *segs, int nr, double v, double t0, double y_lo
 /* man_t_mono: time from which psi >= 0 for good (y nondecreasing) on an eq. (15) manoeuvre
  * with rho1, rho2 >= 0, or inf: psi falls (if rho0 < 0) then rises through T1..T3 and falls to
  * exactly 0 over T4..T6, so it has at most one upward zero, found in its segment (Newton, left
- * to the first comparison that needs it: sw_tmono). pmin: man_psi's minimum of psi. */
+ * to the first comparison that needs it: sw_tmono). pmin: man_psi's minimum of psi, tz: its
+ * T1 zero of r (the same test and value as asin(-c / a) / w here). */
 static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin,
-                           double t_pmin, double pmin)
+                           double t_pmin, double pmin, double tz)
 {
-    double d, a_, a, c, pa, pb;
+    double d, a_, pa, pb;
     sw_tmono tm;
     int k;
     if (SG(segs, k0 + 1, C_C) < 0.0 || SG(segs, k0 + 4, C_C) > 0.0) {
@@ -1526,12 +1632,8 @@ static sw_tmono man_t_mono(const double *segs, int k0, double v, double pre_pmin
         if (SG(segs, k, C_PSI) < 0.0 || k == k0) {
             d = SG(segs, k, C_D);
             a_ = 0.0;
-            if (k == k0) { /* start after T1's minimum of psi */
-                a = SG(segs, k0, C_A);
-                c = SG(segs, k0, C_C);
-                if (a != 0.0 && 0.0 < -c / a && -c / a < 1.0) {
-                    a_ = asin(-c / a) / SG(segs, k0, C_W);
-                }
+            if (k == k0 && tz == tz) { /* start after T1's minimum of psi: asin(-c / a) / w */
+                a_ = tz;
             }
             pa = psi_seg(segs, k, v, a_);
             pb = psi_seg(segs, k, v, d);
@@ -1611,11 +1713,11 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
                   sw_tmono *t_mono_o)
 {
     double v = sp[S_V], t0 = sp[S_T0], pre_pmin = sp[S_PREPMIN], pre_pmax = sp[S_PREPMAX];
-    double pmin, pmax, y_a, y_b, lo, hi, p_, r_, lb, hb, slack;
+    double pmin, pmax, y_a, y_b, lo, hi, p_, r_, lb, hb, slack, tz;
     sw_tmono t_mono;
     bool ok, lo_ok = false, hi_ok = false; /* lo, hi in the road by a bound (then not computed) */
-    man_psi(segs, n_pre, v, &pmin, &pmax);
-    t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0, pmin);
+    man_psi(segs, n_pre, v, &pmin, &pmax, &tz);
+    t_mono = man_t_mono(segs, n_pre, v, pre_pmin, t0, pmin, tz);
     y_a = SG(segs, n_pre, C_Y);
     y_b = SG(segs, n_pre + 6, C_Y);
     if (pmin >= -1e-15) { /* y nondecreasing after t0 */
@@ -1639,8 +1741,15 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
         }
     } else {
         /* y's exact range (envelope, its Newton searches), unless bounds on it keep it in the
-         * road with SW_Y_SLACK to spare (man_y_bounds): then the exact range is in the road */
-        if (man_y_bounds(segs, n_pre, v, t0, &t_mono, &lb, &hb)) {
+         * road with SW_Y_SLACK to spare (rows_band, man_y_bounds): then the exact range is in
+         * the road */
+        if (rows_band(segs, nr, v, t0, t0 + T_CAP, &lb, &hb, &p_)) {
+            /* y_range computes y at points of [t0, t0 + T_CAP], so within [lb, hb] to its
+             * rounding (which they cover): if that is in the road, so is its range */
+            lo_ok = lb >= sp[S_YLO] - 1e-9;
+            hi_ok = hb <= sp[S_YHI] + 1e-9;
+        }
+        if (!(lo_ok && hi_ok) && man_y_bounds(segs, n_pre, v, t0, &t_mono, &lb, &hb)) {
             slack = SW_Y_SLACK * (1.0 + fabs(lb) + fabs(hb));
             lo_ok = lb - slack >= sp[S_YLO] - 1e-9;
             hi_ok = hb + slack <= sp[S_YHI] + 1e-9;
@@ -1658,15 +1767,14 @@ static bool judge(const double *segs, int nr, int n_pre, const double *sp, doubl
     return ok;
 }
 
-/* _clear: path_clear_w of a candidate's rows against polygons P, meta (its r_ends filled
- * first): Algorithm 1's collision check (eq. 14). */
+/* _clear: path_clear_w of a candidate's rows against polygons P, meta (the manoeuvre's r_ends
+ * filled when first needed): Algorithm 1's collision check (eq. 14). */
 static bool clear_(const double *segs, int nr, int n_pre, int K, const double *sp,
                    swerve_planner_work *wk, double *P, double *meta, double pk,
                    sw_tmono *t_mono)
 {
-    man_r_ends(segs, n_pre, wk->rend);
     return path_clear_w(segs, nr, sp[S_V], sp[S_LE], sp[S_WE], sp[S_TOL], P, meta, K, t_mono,
-                        pk, wk->rend, wk->stack, &wk->counts);
+                        pk, wk->rend, n_pre, wk->stack, &wk->counts);
 }
 
 /* _polygons: collision polygons of every obstacle for a path of heading peak pk (eq. 12-14). */
@@ -1683,17 +1791,19 @@ static void polygons(const double *obs, int K, const double *sp, double pk, doub
 
 /* _cand_ok: is candidate (T, y_lim) of Algorithm 1 solvable (eq. 15-16), steerable, inside the
  * road and collision free (eq. 14)? A heading peak beyond the extreme's (S_PSICAP, whose
- * polygons are in wk->P) needs its own, larger windows (wk->Pt). */
+ * polygons are in wk->P) needs its own, larger windows (wk->Pt). Its solve into sol (case,
+ * rho1, rho2, T12, T22). */
 static bool cand_ok(const double *pre, int n_pre, const double *obs, int K, const double *sp,
-                    swerve_planner_work *wk, double T, double y_lim)
+                    swerve_planner_work *wk, double T, double y_lim, double *sol)
 {
     double *segs = wk->segs;
-    double m[4], pk;
+    double *m = sol + 1, pk;
     sw_tmono t_mono;
     double *P, *meta;
     int cs, nr;
     bool ok;
     cs = cand(pre, n_pre, sp, T, y_lim, segs, m, &nr, wk);
+    sol[0] = (double)cs;
     if (!steerable(segs, n_pre, nr, cs, sp[S_RATE])) {
         return false;
     }
@@ -1846,20 +1956,24 @@ static void cand_at(const double *sp, double T_min, int kk, int j, double *T, do
 }
 
 /* _search: Algorithm 1's search: (last candidate of the collision-free prefix, candidates
- * computed incl. c_0). search 0: linear (the paper), c_1, c_2, ... up to the first failure;
- * 1: bisection for the end of that prefix, first probing the last candidate. */
+ * computed incl. c_0; its solve in best_sol, if not c_0). search 0: linear (the paper), c_1,
+ * c_2, ... up to the first failure; 1: bisection for the end of that prefix, first probing the
+ * last candidate. */
 static int search_(const double *pre, int n_pre, const double *obs, int K, const double *sp,
                    swerve_planner_work *wk, double T_min, int kk, int nseq, int search,
-                   int *n_it_o)
+                   int *n_it_o, double *best_sol)
 {
-    int n_it = 1, lo = 0, hi = nseq;
+    int n_it = 1, lo = 0, hi = nseq, i;
     int j = search == 0 ? 1 : nseq - 1;
-    double T, y_lim;
+    double T, y_lim, sol[5];
     while (hi - lo > 1) {
         n_it += 1;
         cand_at(sp, T_min, kk, j, &T, &y_lim);
-        if (cand_ok(pre, n_pre, obs, K, sp, wk, T, y_lim)) {
+        if (cand_ok(pre, n_pre, obs, K, sp, wk, T, y_lim, sol)) {
             lo = j;
+            for (i = 0; i < 5; i++) {
+                best_sol[i] = sol[i];
+            }
         } else {
             hi = j;
         }
@@ -1875,7 +1989,7 @@ static int search_(const double *pre, int n_pre, const double *obs, int K, const
 static void algorithm1(const double *pre, int n_pre, const double *obs, int K, double *sp,
                        int n_max, int search, swerve_planner_work *wk, double *out)
 {
-    double T_min, Tb, yb, m[4], pk;
+    double T_min, Tb, yb, m[4], pk, sol[5];
     sw_tmono t_mono;
     int i, kk, nseq, best, n_it, cs, nr;
     bool ok0;
@@ -1892,9 +2006,21 @@ static void algorithm1(const double *pre, int n_pre, const double *obs, int K, d
     }
     nseq = sequence(sp, T_min, n_max, &kk);
     out[SWERVE_O_NSEQ] = (double)nseq;
-    best = search_(pre, n_pre, obs, K, sp, wk, T_min, kk, nseq, search, &n_it);
+    best = search_(pre, n_pre, obs, K, sp, wk, T_min, kk, nseq, search, &n_it, sol);
     cand_at(sp, T_min, kk, best, &Tb, &yb);
-    cs = cand(pre, n_pre, sp, Tb, yb, wk->segs, m, &nr, wk);
+    if (best == 0) { /* the answer's solve, as found: c_0's (extreme) or the search's */
+        sol[0] = out[SWERVE_O_XCASE];
+        sol[1] = out[SWERVE_O_XR1];
+        sol[2] = out[SWERVE_O_XR2];
+        sol[3] = out[SWERVE_O_XT12];
+        sol[4] = out[SWERVE_O_XT22];
+    }
+    cs = (int)sol[0];
+    for (i = 0; i < 4; i++) {
+        m[i] = sol[i + 1];
+    }
+    nr = fill_maneuver(wk->segs, n_pre, sp[S_T0], sp[S_Y0], sp[S_PSI0], sp[S_R0], sp[S_V], Tb,
+                       m[0], m[1], m[2], m[3]);
     out[SWERVE_O_FOUND] = 1.0;
     out[SWERVE_O_T] = Tb;
     out[SWERVE_O_Y] = yb;
@@ -2296,6 +2422,7 @@ static void both_sides(const double *ego, const double *road, const double *cfg,
         }
         sg = side == 0 ? 1.0 : -1.0;
         mirror_rows(pre, n_pre, sg, pre_n);
+        mirror_rows(pre, n_pre, sg, wk->segs); /* every candidate's prefix rows (cand) */
         for (j = 0; j < K; j++) {
             obs_n[ON * j + 3] = sg * obs[ON * j + 3];
             obs_n[ON * j + 5] = sg * obs[ON * j + 5];
@@ -2480,7 +2607,7 @@ static bool clear_at(const double *segs, int n, const double *fp, double *row, d
     build_poly(row, ys, v, L_e, e, T_CAP, wk->P, wk->meta, 0);
     r_ends(segs, n, wk->rend);
     return path_clear_w(segs, n, v, L_e, W_e, tol, wk->P, wk->meta, 1, &t_mono, pk, wk->rend,
-                        wk->stack, &wk->counts);
+                        -1, wk->stack, &wk->counts);
 }
 
 /* _steer_point: smallest gap (to 2 cm) at which this path clears the obstacle (last point to

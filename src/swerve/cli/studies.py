@@ -76,8 +76,8 @@ def sweep(
         help="Road frictions: a list or START:STOP:STEP (default: the scenario's).")] = None,
     plant: Annotated[str | None, typer.Option(help="Plant model override.")] = None,
     workers: Annotated[int | None, typer.Option(
-        help="Parallel processes (Dask); 1 runs in this process (default: the CPU count, or 1 "
-         "without Dask).")]
+        help="Worker processes (an in-process Dask LocalCluster, the campaign engine's); 1 runs "
+             "in this process (default: the CPU count, or 1 without Dask distributed).")]
     = None,
     out: Annotated[Path | None, typer.Option(
         help="Output folder (default out/sweep-NAME).")] = None,
@@ -167,7 +167,7 @@ def _default_workers() -> int:
     import importlib.util
     import os
 
-    return (os.cpu_count() or 1) if importlib.util.find_spec("dask") else 1
+    return (os.cpu_count() or 1) if importlib.util.find_spec("distributed") else 1
 
 
 @app.command()

@@ -50,7 +50,6 @@ source and what it simplifies) are files in ``swerve/experiments/protocols/``:
 from __future__ import annotations
 
 import contextlib
-import functools
 import itertools
 import json
 import math
@@ -61,7 +60,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from swerve.errors import ScenarioError, SwerveError
+from swerve.errors import ScenarioError
 from swerve.experiments.campaign_store import (
     append_rows,
     done_keys,
@@ -69,8 +68,16 @@ from swerve.experiments.campaign_store import (
     point_key,
     read_rows,
 )
-from swerve.experiments.sweep import OUTCOMES, ROW_KEYS, check_source, parse_values
-from swerve.units import kmh_to_mps, mps_to_kmh
+from swerve.experiments.points import (
+    OUTCOMES,
+    ROW_KEYS,
+    _design_key,
+    _scenario,
+    check_source,
+    design_for,
+    parse_values,
+    run_point,
+)
 
 AXES = ("scenario", "speed_kmh", "gap_m", "overlap", "mu", "design_mu",
         "obstacle_lateral_speed_mps", "detection_delay_s", "actuator_delay_s", "actuator_hz",
@@ -97,6 +104,8 @@ class Campaign:
     planner_impl: str = "python"  # every point planned by the numba kernels, or "c"
     # a ``scenario`` axis: each value as written in the file -> the source it names
     sources: dict = field(default_factory=dict)
+    keep_min_period: bool = False  # a TOML scenario's [planner] min_period_s at every point
+    controller: str | None = None  # the tracker of every point (None: the scenario's)
 
     def source_of(self, point: dict) -> str:
         """The scenario source of a point: its ``scenario`` axis value's, else the campaign's."""
@@ -259,133 +268,15 @@ def _axis(p: Path, k: str, raw) -> tuple:
     return tuple(float(v) for v in vals)
 
 
-# ---------------------------------------------------------------------------------- points
-def _design_key(source: str, point: dict) -> tuple:
-    """What a point's design depends on: the speed and the friction designed for."""
-    sc = _base(source)
-    v = point.get("speed_kmh", sc[0])
-    mu = point.get("design_mu", point.get("mu", sc[1]))
-    return (round(float(v), 9), round(float(mu), 9))
-
-
-@functools.lru_cache(maxsize=64)
-def _base(source: str) -> tuple[float, float, float]:
-    """(speed_kmh, friction, first obstacle gap) of the scenario as it stands."""
-    if source.lower().endswith(".xml"):
-        from swerve.scenarios.commonroad_import import load_commonroad
-
-        case = load_commonroad(source)
-        return (mps_to_kmh(case.v0), case.scenario.road.friction, 40.0)
-    from swerve.scenarios.builtin import load
-
-    sc = load(source)
-    gap = sc.obstacle[0].x_m if sc.obstacle else 40.0
-    return (sc.ego.speed_kmh, sc.road.friction, gap)
-
-
-def design_for(source: str, key: tuple):
-    """The CPC design of a design point (speed [km/h], friction designed for)."""
-    from swerve.control.design import design_cpc
-    from swerve.vehicle.actuator import ActuatorParams
-
-    sc = _scenario(source)
-    act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
-    return design_cpc(sc.vehicle.params(), act, v=kmh_to_mps(key[0]), mu=key[1])
-
-
-@functools.lru_cache(maxsize=64)
-def _scenario(source: str):
-    if source.lower().endswith(".xml"):
-        from swerve.scenarios.commonroad_import import load_commonroad
-
-        return load_commonroad(source).scenario
-    from swerve.scenarios.builtin import load
-
-    return load(source)
-
-
-def _case(source: str, point: dict):
-    from swerve.experiments.sweep import point_case
-
-    v0, mu0, gap0 = _base(source)
-    v = float(point.get("speed_kmh", v0))
-    mu = float(point.get("mu", mu0))
-    gap = float(point.get("gap_m", gap0))
-    case = point_case(source, v, gap, mu)
-    lat = point.get("obstacle_lateral_speed_mps")
-    delay = point.get("detection_delay_s")
-    overlap = point.get("overlap")
-    if lat is None and delay is None and overlap is None:
-        return case
-    import dataclasses
-
-    from swerve.experiments.run import case_from_scenario
-    from swerve.scenarios.schema import Scenario
-
-    d = case.scenario.to_dict()
-    first = d["obstacle"][0]
-    if lat is not None:
-        first["lateral_speed_mps"] = float(lat)
-    if overlap is not None:  # offset from the ego centre line, a fraction of the ego's width
-        width = case.scenario.vehicle.params().width
-        first["y_m"] = d["ego"]["lateral_offset_m"] + float(overlap) * width
-    if delay is not None:
-        first["detected_at_s"] = first["detected_at_s"] + float(delay)
-        d["scenario"]["duration_s"] = min(d["scenario"]["duration_s"] + float(delay), 600.0)
-    new = case_from_scenario(Scenario.from_dict(d, case.scenario.scenario.name))
-    return dataclasses.replace(new, stop_when_passed=new.tracks[0].id)
-
-
-def run_point(source: str, point: dict, design, plant: str | None, oracles: bool,
-              planner_impl: str = "python") -> dict:
-    """One closed-loop point, judged like ``swerve run``: its row (the axes' values, the
-    ``swerve sweep`` row columns, ``point_key``)."""
-    from swerve.experiments.run import run_case
-    from swerve.experiments.sweep import _row
-    from swerve.sim.perturb import Perturbation
-    from swerve.vehicle.actuator import ActuatorParams
-
-    v0, mu0, gap0 = _base(source)
-    v = float(point.get("speed_kmh", v0))
-    mu = float(point.get("mu", mu0))
-    gap = float(point.get("gap_m", gap0))
-    try:
-        case = _case(source, point)
-        sc = case.scenario
-        act = None
-        if "actuator_delay_s" in point or "actuator_hz" in point:
-            act = ActuatorParams(point.get("actuator_hz", sc.actuator.natural_freq_hz),
-                                 sc.actuator.damping,
-                                 point.get("actuator_delay_s", sc.actuator.delay_s))
-        pert = Perturbation(actuator=act, stiffness_scale=point.get("stiffness_scale", 1.0),
-                            gyro_bias=point.get("gyro_bias_radps", 0.0),
-                            position_noise=point.get("position_noise_m", 0.0),
-                            track_dropout=point.get("track_dropout", 0.0),
-                            track_jitter=point.get("track_jitter_m", 0.0),
-                            seed=int(point.get("seed", 0)))
-        run = run_case(case, point.get("plant", plant), oracles=oracles, design=design,
-                       planner_impl=planner_impl,
-                       perturb=pert)
-        row = _row(v, gap, mu, run.summary)
-        o = run.summary.get("oracles") or {}
-        row["oracles_agree"] = o.get("agree") if oracles else None
-        # the executed impact: the largest |v_obstacle - v_ego| at a first contact
-        hits = [c["relative_speed_mps"] for c in run.summary.get("collisions") or ()]
-        row["contact_speed_mps"] = max(hits) if hits else None
-    except SwerveError as e:  # a point that cannot be represented: a refusal is a result
-        row = _row(v, gap, mu, None, str(e))
-        row["oracles_agree"] = row["contact_speed_mps"] = None
-    for k, x in point.items():
-        row[k] = x
-    row["point_key"] = point_key(point)
-    return row
-
-
 def run_chunk(source: str, points: list[dict], design, plant, oracles: bool,
-              planner_impl: str = "python") -> list[dict]:
-    """A chunk of points sharing one design."""
-    _freeze_once()
-    return [run_point(source, p, design, plant, oracles, planner_impl) for p in points]
+              planner_impl: str = "python", *, keep_min_period: bool = False,
+              controller: str | None = None, freeze: bool = True) -> list[dict]:
+    """A chunk of points sharing one design (:func:`~swerve.experiments.points.run_point`);
+    ``freeze``: a worker's heap is frozen after its first chunk (not in a caller's process)."""
+    if freeze:
+        _freeze_once()
+    return [run_point(source, p, design, plant, oracles, planner_impl,
+                      keep_min_period=keep_min_period, controller=controller) for p in points]
 
 
 _FROZEN = False
@@ -485,7 +376,8 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
                  progress: Callable[[int, int], None] | None = None) -> dict:
     """Run (or resume) a campaign into ``out``; the ``--json`` object."""
     try:
-        from dask.distributed import as_completed
+        import dask.distributed  # noqa: F401 - checked before any work
+        import pyarrow  # noqa: F401
     except ImportError as e:
         raise ScenarioError(f"swerve campaign needs Dask distributed and pyarrow (pip install "
                             f"'swerve[campaign]'): {e}") from None
@@ -493,30 +385,68 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
     (out / "campaign.toml").write_text(camp.text, encoding="utf-8")
     done = done_keys(out)
     columns = _columns(camp)
-    total = camp.n_points
     # the campaign's points already done (the folder may hold another campaign's rows too)
     n_done = 0 if done.size == 0 else sum(1 for _, pts in design_groups(camp) for p in pts
                                           if is_done(done, p))
     t0 = time.perf_counter()
-    if progress is not None:
-        progress(n_done, total)
-    if n_done < total:
-        with _client(workers, scheduler) as client:
-            n_done = _stream(client, camp, out, done, columns, oracles, n_done, total,
-                             progress, as_completed)
+    run_points(camp, lambda rows: append_rows(out, rows, columns), workers=workers,
+               scheduler=scheduler, oracles=oracles, done=done, n_done=n_done,
+               progress=progress)
     stats = campaign_stats(out, camp)
     counts = {k: stats.counts.get(k, 0) for k in OUTCOMES}
-    res = {"points": total, "done": stats.done, "counts": counts,
+    res = {"points": camp.n_points, "done": stats.done, "counts": counts,
            "wall_time_s": time.perf_counter() - t0}
     _write_summary(camp, out, res, stats, workers if scheduler is None else None, scheduler)
     return res
 
 
-def _stream(client, camp: Campaign, out: Path, done, columns, oracles, n_done: int,
-            total: int, progress, as_completed) -> int:
-    """Keep a bounded queue of chunks on the cluster, appending each finished chunk's rows;
-    a design is submitted with its first chunk and released after its last. Returns the
-    points done."""
+def run_points(camp: Campaign, sink: Callable[[list[dict]], object], *, workers: int = 1,
+               scheduler: str | None = None, oracles: bool = False, done=None, n_done: int = 0,
+               in_process: bool = False,
+               progress: Callable[[int, int], None] | None = None) -> int:
+    """The campaign engine: every point of ``camp`` not in ``done`` (:func:`done_keys`) run,
+    chunk by chunk, each finished chunk's rows passed to ``sink(rows)`` (in completion order);
+    ``progress(points done, points)`` after each. On a Dask cluster (:func:`_client`), or
+    with ``in_process`` in this process (the same chunks, designs and :func:`run_chunk`).
+    Returns the points done."""
+    import numpy as np
+
+    done = np.zeros(0, dtype=np.uint64) if done is None else done
+    total = camp.n_points
+    if progress is not None:
+        progress(n_done, total)
+    if n_done >= total:
+        return n_done
+    if in_process:
+        return _stream_here(camp, sink, done, oracles, n_done, total, progress)
+    with _client(workers, scheduler) as client:
+        return _stream(client, camp, sink, done, oracles, n_done, total, progress)
+
+
+def _stream_here(camp: Campaign, sink, done, oracles, n_done: int, total: int,
+                 progress) -> int:
+    """:func:`run_points` in this process: one design at a time."""
+    key = design = None
+    for k, pts in _todo_chunks(camp, done):
+        if k != key:
+            key, design = k, design_for(*k)
+        rows = run_chunk(k[0], pts, design, camp.plant, oracles, camp.planner_impl,
+                         keep_min_period=camp.keep_min_period, controller=camp.controller,
+                         freeze=False)
+        sink(rows)
+        n_done += len(rows)
+        if progress is not None:
+            progress(n_done, total)
+    return n_done
+
+
+def _stream(client, camp: Campaign, sink, done, oracles, n_done: int, total: int,
+            progress) -> int:
+    """Keep a bounded queue of chunks on the cluster, passing each finished chunk's rows to
+    ``sink``; a design is submitted with its first chunk and released after its last. Returns
+    the points done."""
+    from dask.distributed import as_completed
+
     def slots() -> int:  # re-read: a cluster's workers may join (or leave) as it runs
         return IN_FLIGHT_PER_WORKER * max(1, len(client.scheduler_info().get("workers", {})))
 
@@ -540,7 +470,8 @@ def _stream(client, camp: Campaign, out: Path, done, columns, oracles, n_done: i
             designs[key] = [client.submit(design_for, *key, pure=True), 0]
         designs[key][1] += 1
         fut = client.submit(run_chunk, key[0], pts, designs[key][0], camp.plant,
-                            oracles, camp.planner_impl, pure=False)
+                            oracles, camp.planner_impl, keep_min_period=camp.keep_min_period,
+                            controller=camp.controller, pure=False)
         of_chunk[fut.key] = key
         queue.add(fut)
         return True
@@ -550,7 +481,7 @@ def _stream(client, camp: Campaign, out: Path, done, columns, oracles, n_done: i
             break
     for fut in queue:
         rows = fut.result()
-        append_rows(out, rows, columns)
+        sink(rows)
         n_done += len(rows)
         if progress is not None:
             progress(n_done, total)
@@ -620,4 +551,5 @@ def _write_summary(camp: Campaign, out: Path, res: dict, stats, workers, schedul
 
 
 __all__ = ["AXES", "Campaign", "append_rows", "design_groups", "done_keys", "is_done",
-           "load_campaign", "point_key", "read_rows", "run_campaign", "run_point"]
+           "load_campaign", "point_key", "read_rows", "run_campaign", "run_chunk", "run_point",
+           "run_points"]

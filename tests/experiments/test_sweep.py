@@ -4,6 +4,7 @@ the planner's own last points, the parallel path, the files and the CLI's errors
 import csv
 import json
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +27,7 @@ from swerve.experiments.sweep import (
 from swerve.scenarios.builtin import builtin_names, load, load_case
 
 ZAM = str(resources.files("swerve.scenarios") / "commonroad_files" / "ZAM_Over-1_1.xml")
+ARG = Path(__file__).resolve().parents[1] / "data" / "commonroad" / "ARG_Carcarana-4_5_T-1.xml"
 GRID = SweepGrid(speeds_kmh=(60.0, 90.0), gaps_m=(12.0, 25.0, 40.0), mus=(0.9,))
 
 
@@ -183,13 +185,53 @@ def test_a_design_for_another_case_is_refused():
         run_case(point_case("paper-scenario-1", 90.0, 25.0, 0.9), oracles=False, design=d)
 
 
-def test_dask_workers_give_the_same_rows():
-    grid = SweepGrid((70.0, 90.0), (30.0,), (0.9,))
+@pytest.mark.parametrize("options", [{}, {"keep_min_period": True, "controller": "cpc"}])
+def test_dask_workers_give_the_same_rows(options):
+    """On the campaign engine's LocalCluster (the sweep's options travel with its chunks) as
+    in this process; the rows in the grid's order, friction outermost."""
+    pytest.importorskip("distributed")
+    grid = SweepGrid((70.0, 90.0), (30.0, 45.0), (0.5, 0.9))
     ticks = []
-    par = sweep("paper-scenario-1", grid, workers=2, progress=lambda d, n: ticks.append((d, n)))
-    ser = sweep("paper-scenario-1", grid, workers=1)
+    par = sweep("paper-scenario-1", grid, workers=2, progress=lambda d, n: ticks.append((d, n)),
+                **options)
+    ser = sweep("paper-scenario-1", grid, workers=1, **options)
     assert par["rows"] == ser["rows"]
-    assert ticks[-1] == (2, 2) and par["workers"] == 2
+    assert [(r["mu"], r["speed_kmh"], r["gap_m"]) for r in ser["rows"]] == [
+        (mu, v, g) for mu in grid.mus for v in grid.speeds_kmh for g in grid.gaps_m]
+    assert sorted(ticks) == [(i, 4) for i in range(1, 5)] and par["workers"] == 2
+    assert par["T_min_source"] == ("scenario" if options else "design")
+
+
+def test_a_sweep_is_the_campaign_over_its_three_axes(small, tmp_path):
+    """``swerve campaign`` over speed_kmh, gap_m and mu gives the sweep's rows: the same
+    points, run the same way (its Parquet rows carry every sweep column)."""
+    pytest.importorskip("distributed")
+    pytest.importorskip("pyarrow")
+    from swerve.experiments.campaign import read_rows, run_campaign
+    from swerve.experiments.sweep import sweep_campaign
+
+    camp = sweep_campaign("paper-scenario-1", GRID)
+    assert camp.n_points == GRID.size and set(camp.axes) == {"speed_kmh", "gap_m", "mu"}
+    run_campaign(camp, tmp_path, workers=1)
+    got = {(r["speed_kmh"], r["gap_m"], r["mu"]): {k: r[k] for k in ROW_KEYS}
+           for r in read_rows(tmp_path)}
+    want = {(r["speed_kmh"], r["gap_m"], r["mu"]): r for r in small["rows"]}
+    assert got == want
+
+
+def test_a_commonroad_file_refused_as_it_stands_gives_refused_rows(tmp_path):
+    """A route that must turn inside a junction: every point refused with the importer's
+    reason (the file itself is not loaded to make a point's design)."""
+    bad = tmp_path / ARG.name
+    text = ARG.read_text()
+    assert '<successorsStraight ref="8354"/>' in text
+    bad.write_text(text.replace('<successorsStraight ref="8354"/>',
+                                '<successorsLeft ref="8354"/>'))
+    res = sweep(str(bad), SweepGrid((50.0, 70.0), (20.0,), (0.9,)), workers=1)
+    assert res["counts"]["refused"] == res["points"] == 2
+    for r in res["rows"]:
+        assert "turns left inside intersection 8476" in r["message"], r
+        assert r["verdict"] is None and r["T_min_s"] is None
 
 
 def test_commonroad_points_inject_the_obstacle_and_pass_it():

@@ -176,10 +176,22 @@ def _row(speed_kmh: float, gap_m: float, mu: float, summary: dict | None,
 
 def _design_key(source: str, point: dict) -> tuple:
     """What a point's design depends on: the speed and the friction designed for."""
-    sc = _base(source)
-    v = point.get("speed_kmh", sc[0])
-    mu = point.get("design_mu", point.get("mu", sc[1]))
+    v = point["speed_kmh"] if "speed_kmh" in point else _base(source)[0]
+    mu = point.get("design_mu", point.get("mu"))
+    mu = _base(source)[1] if mu is None else mu
     return (round(float(v), 9), round(float(mu), 9))
+
+
+def _speed_gap_mu(source: str, point: dict) -> tuple[float, float, float]:
+    """A point's speed [km/h], gap [m] and friction: its axes', else the scenario's (which
+    is loaded only then: a CommonRoad file refused as it stands may have points that are
+    not)."""
+    names = ("speed_kmh", "gap_m", "mu")
+    if all(k in point for k in names):
+        return tuple(float(point[k]) for k in names)
+    v0, mu0, gap0 = _base(source)
+    return (float(point.get("speed_kmh", v0)), float(point.get("gap_m", gap0)),
+            float(point.get("mu", mu0)))
 
 
 @functools.lru_cache(maxsize=64)
@@ -202,9 +214,15 @@ def design_for(source: str, key: tuple):
     from swerve.control.design import design_cpc
     from swerve.vehicle.actuator import ActuatorParams
 
-    sc = _scenario(source)
-    act = ActuatorParams(sc.actuator.natural_freq_hz, sc.actuator.damping, sc.actuator.delay_s)
-    return design_cpc(sc.vehicle.params(), act, v=kmh_to_mps(key[0]), mu=key[1])
+    if _is_xml(source):  # a CommonRoad point's car: the importer's (the file is not needed)
+        from swerve.scenarios.schema import ActuatorTable, VehicleTable
+
+        vehicle, table = VehicleTable(preset=XML_VEHICLE).params(), ActuatorTable()
+    else:
+        sc = _scenario(source)
+        vehicle, table = sc.vehicle.params(), sc.actuator
+    act = ActuatorParams(table.natural_freq_hz, table.damping, table.delay_s)
+    return design_cpc(vehicle, act, v=kmh_to_mps(key[0]), mu=key[1])
 
 
 @functools.lru_cache(maxsize=64)
@@ -220,10 +238,7 @@ def _scenario(source: str):
 
 def _case(source: str, point: dict, keep_min_period: bool = False):
     """The case of a campaign point: :func:`point_case`, then its first obstacle's axes."""
-    v0, mu0, gap0 = _base(source)
-    v = float(point.get("speed_kmh", v0))
-    mu = float(point.get("mu", mu0))
-    gap = float(point.get("gap_m", gap0))
+    v, gap, mu = _speed_gap_mu(source, point)
     case = point_case(source, v, gap, mu, keep_min_period=keep_min_period)
     lat = point.get("obstacle_lateral_speed_mps")
     delay = point.get("detection_delay_s")
@@ -258,10 +273,7 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
     from swerve.sim.perturb import Perturbation
     from swerve.vehicle.actuator import ActuatorParams
 
-    v0, mu0, gap0 = _base(source)
-    v = float(point.get("speed_kmh", v0))
-    mu = float(point.get("mu", mu0))
-    gap = float(point.get("gap_m", gap0))
+    v, gap, mu = _speed_gap_mu(source, point)
     try:
         case = _case(source, point, keep_min_period)
         if controller is not None:

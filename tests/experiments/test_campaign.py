@@ -258,3 +258,23 @@ def test_local_workers_run_without_the_statistical_profiler():
     with _client(1, None) as client:
         client.submit(sum, [1, 2], pure=False).result()
         assert list(client.run(profiling).values()) == [(False, 0)]
+
+
+def test_dasks_low_level_logs_in_the_main_process_stay_short():
+    """Each entry of Dask's transition and message logs holds a task (a chunk's points): the
+    campaign's client and local scheduler keep DASK_LOG_LENGTH of them, not Dask's 1000, and
+    Dask's setting is back after."""
+    import dask
+
+    from swerve.experiments.campaign import DASK_LOG_LENGTH, _client
+
+    before = dask.config.get("distributed.admin.low-level-log-length")
+    with _client(1, None) as client:
+        for i in range(3 * DASK_LOG_LENGTH):
+            client.submit(sum, [i, 1], pure=False).result()
+        sched = client.cluster.scheduler
+        logs = [sched.transition_log, client.scheduler_comm.recent_message_log,
+                *(b.recent_message_log for b in sched.stream_comms.values())]
+        assert all(log.maxlen == DASK_LOG_LENGTH for log in logs)
+        assert len(sched.transition_log) == DASK_LOG_LENGTH  # full, and no longer
+    assert dask.config.get("distributed.admin.low-level-log-length") == before > DASK_LOG_LENGTH

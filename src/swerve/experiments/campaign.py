@@ -308,29 +308,39 @@ SUMMARY_COLUMNS = ["outcome", "verdict", "min_clearance_m", "max_tracking_error_
 
 
 # ---------------------------------------------------------------------------------- running
+DASK_LOG_LENGTH = 50
+"""Entries of Dask's low-level logs (``distributed.admin.low-level-log-length``, Dask's
+default 1000) in this process: the scheduler's transition log and its per-worker and
+per-client message logs, the client's: each entry holds a chunk's task (its points), so that
+at Dask's default the main process grew by ~2 KB a point for the first ~8000 points."""
+
+
 @contextlib.contextmanager
 def _client(workers: int, scheduler: str | None):
     """A Dask client: on an in-process LocalCluster of ``workers`` processes, or on the
-    cluster at ``scheduler``; closed (with the local cluster) on exit."""
+    cluster at ``scheduler``; closed (with the local cluster) on exit. Dask's low-level logs
+    in this process are kept short (:data:`DASK_LOG_LENGTH`)."""
     import dask
     from dask.distributed import Client, LocalCluster
 
     cluster = None
-    if scheduler is None:
-        # no statistical profiler in the workers: its per-task call trees cost a worker about
-        # 13 KB a point (kept for the last 1000 s) and a stack sample every 10 ms
-        with dask.config.set({"distributed.worker.profile.enabled": False}):
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
-    try:
-        yield client
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    # read when the scheduler, the client and each worker's stream are made: set throughout
+    with dask.config.set({"distributed.admin.low-level-log-length": DASK_LOG_LENGTH}):
+        if scheduler is None:
+            # no statistical profiler in the workers: its per-task call trees cost a worker
+            # about 13 KB a point (kept for the last 1000 s) and a stack sample every 10 ms
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       processes=True, dashboard_address=None)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler)
+        try:
+            yield client
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
 
 
 def design_groups(camp: Campaign):

@@ -37,7 +37,11 @@ generated lazily, design point by design point (:func:`design_groups`), and at m
 :data:`IN_FLIGHT_PER_WORKER` chunks per worker are queued at a time: memory holds those chunks
 and 8 bytes per point already done (:func:`done_keys`), never the grid. ``campaign.json``
 (points, done, counts, wall time, the file, the swerve version) and ``campaign.html`` (counts,
-an outcome map over the first two varied axes) are written at the end. The rows carry the
+an outcome map over the first two varied axes) are written at the end. The engine
+(:func:`run_points`: the chunks, their designs, :func:`run_chunk`, each finished chunk's rows
+to a sink) also runs ``swerve sweep``, a campaign over ``speed_kmh``, ``gap_m`` and ``mu``
+whose rows it keeps (in this process for one worker); a point (its case, design, run and
+row) is :mod:`swerve.experiments.points`'. The rows carry the
 axes' values, ``swerve sweep``'s row columns (its ``impact_speed_mps`` is a Brake verdict's
 *predicted* impact speed) and ``contact_speed_mps``, the executed impact: the largest relative
 speed at a first contact, None without one.

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from swerve.errors import ScenarioError, check_range
 from swerve.experiments.points import (  # noqa: F401 - re-exported: sweep's public names
     MAX_VALUES,
+    MIN_CLOSING_MPS,
     OUTCOMES,
     ROW_KEYS,
     SETTLE_S,

@@ -72,9 +72,11 @@ from swerve.experiments.campaign_store import (
     point_key,
     read_rows,
 )
-from swerve.experiments.points import (
+from swerve.experiments.points import (  # noqa: F401 - _base, _case: importable from here
     OUTCOMES,
     ROW_KEYS,
+    _base,
+    _case,
     _design_key,
     _scenario,
     check_source,

@@ -333,3 +333,15 @@ def test_keep_min_period_option(tmp_path):
     s = json.loads(res.stdout.strip().splitlines()[-1])
     assert s["T_min_source"] == "scenario" and s["rows"][0]["T_min_s"] == pytest.approx(1.25)
     assert json.loads((tmp_path / "sweep.json").read_text())["T_min_source"] == "scenario"
+
+
+def test_a_small_sweep_runs_in_this_process_by_default():
+    """Below SMALL_GRID points a local cluster's start costs more than a second worker saves:
+    the default is 1 worker there, the CPU count (with Dask distributed) from there on."""
+    import os
+
+    from swerve.cli.studies import SMALL_GRID, _default_workers
+
+    assert _default_workers(1) == _default_workers(SMALL_GRID - 1) == 1
+    pytest.importorskip("distributed")
+    assert _default_workers(SMALL_GRID) == (os.cpu_count() or 1)

@@ -77,7 +77,8 @@ def sweep(
     plant: Annotated[str | None, typer.Option(help="Plant model override.")] = None,
     workers: Annotated[int | None, typer.Option(
         help="Worker processes (an in-process Dask LocalCluster, the campaign engine's); 1 runs "
-             "in this process (default: the CPU count, or 1 without Dask distributed).")]
+             "in this process (default: the CPU count for a grid of at least "
+             "24 points, else 1; 1 without Dask distributed).")]
     = None,
     out: Annotated[Path | None, typer.Option(
         help="Output folder (default out/sweep-NAME).")] = None,
@@ -139,7 +140,7 @@ def _sweep_grid(scenario: str, speeds_kmh: str, gaps_m: str, mu: str | None, pla
 
         mus = (default_mu(scenario),) if mu is None else values("mus", mu)
         grid = SweepGrid(values("speeds_kmh", speeds_kmh), values("gaps_m", gaps_m), mus)
-        n = workers if workers is not None else _default_workers()
+        n = workers if workers is not None else _default_workers(grid.size)
     except SwerveError as e:
         _fail(e)
     return name, grid, n
@@ -163,11 +164,18 @@ def _print_sweep(name: str, res: dict, files) -> None:
         err.print(f"wrote {f}")
 
 
-def _default_workers() -> int:
+SMALL_GRID = 24
+"""A sweep of fewer points runs in this process by default: a local cluster's start (~5-10 s
+on 2 cores) costs more than a second worker saves on a grid this small."""
+
+
+def _default_workers(points: int) -> int:
     import importlib.util
     import os
 
-    return (os.cpu_count() or 1) if importlib.util.find_spec("distributed") else 1
+    if points < SMALL_GRID or not importlib.util.find_spec("distributed"):
+        return 1
+    return os.cpu_count() or 1
 
 
 @app.command()

@@ -25,7 +25,8 @@ SHIPPED = Path(__file__).parents[2] / "src" / "swerve" / "scenarios" / "commonro
 DATA = Path(__file__).parents[1] / "data" / "commonroad"
 SPEED_KMH = {"ZAM-Ramp-1_1-T-1": 50.0}  # its planning problem starts at rest
 FILES = sorted(SHIPPED.glob("*.xml")) + sorted(DATA.glob("*.xml"))
-ENDINGS = {"duration", "map_end", "recording_end", "standstill", "passed", "plant_error"}
+ENDINGS = {"duration", "map_end", "recording_end", "standstill", "passed", "plant_error",
+           "lost_control"}
 
 
 @pytest.fixture(scope="module")

@@ -54,8 +54,9 @@ def run(
 ) -> None:
     """Run a scenario: design, detect, plan, re-plan, track, brake; write the report.
 
-    Exit code 0 for avoided, braked or no_threat; 1 for a collision (or a plant that left its
-    modelled range before the end, outcome plant_error); 2 for invalid input, or a CommonRoad
+    Exit code 0 for avoided, braked or no_threat; 1 for a collision, a car that spun or left
+    the road (lost_control), or a plant that left its modelled range before the end
+    (plant_error); 2 for invalid input, or a CommonRoad
     scenario the planner cannot represent.
     """
     from swerve.experiments.run import PLANNER_IMPLS, run_case
@@ -91,7 +92,8 @@ def run(
         _print_json(res.summary)
     else:
         _print_run(res.summary, report, static.summary if static is not None else None)
-    raise typer.Exit(1 if res.summary["outcome"] in ("collision", "plant_error") else 0)
+    raise typer.Exit(1 if res.summary["outcome"] in ("collision", "lost_control", "plant_error")
+                     else 0)
 
 
 def _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacle_size,
@@ -235,7 +237,7 @@ def _print_run(s: dict, report: Path, static: dict | None) -> None:
     from rich.table import Table
 
     colour = {"avoided": "green", "no_threat": "green", "braked": "yellow",
-              "collision": "red", "plant_error": "red"}[s["outcome"]]
+              "collision": "red", "lost_control": "red", "plant_error": "red"}[s["outcome"]]
     t = Table(title=f"{s['scenario']}: [{colour}]{s['outcome']}[/{colour}]")
     t.add_column("quantity")
     t.add_column("value")

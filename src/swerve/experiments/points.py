@@ -33,7 +33,8 @@ from swerve.units import kmh_to_mps, mps_to_kmh
 
 SETTLE_S = 2.0
 """Driving time [s] a TOML point keeps after the ego rear has passed the obstacle's front."""
-OUTCOMES = ("avoided", "braked", "collision", "no_threat", "plant_error", "refused")
+OUTCOMES = ("avoided", "braked", "collision", "lost_control", "no_threat", "plant_error",
+            "refused")
 ROW_KEYS = ("speed_kmh", "gap_m", "mu", "outcome", "verdict", "side", "ttc_s",
             "last_point_to_steer_m", "last_point_to_brake_m", "max_tracking_error_m",
             "min_clearance_m", "peak_lateral_accel_g", "road_departure_m", "first_contact_s",

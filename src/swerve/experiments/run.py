@@ -65,6 +65,19 @@ SETTLE_S = 6.0
 2 cm of the lane (0.29 m of start-up transient without it)."""
 
 
+def _start_curvature(case: Case, vehicle) -> float | None:
+    """The curvature [1/m] a run starts cornering on: a recorded road's averaged over
+    CURVATURE_WINDOW_M at the CoG, on the lane's offset (as the planner reads it: a lanelet
+    joint's kink there is no curve to settle on: at 120 km/h one asked 7 m/s^2 on mu 0.5 and
+    spun the car at t = 0); None on a road of constant curvature or segments (the lane's
+    own)."""
+    if case.commonroad is None:
+        return None
+    s_cg0 = case.s_front0 - vehicle.cog_to_front
+    k = case.road.mean_curvature(s_cg0, CURVATURE_WINDOW_M)
+    return k / (1.0 - k * case.lateral_offset)
+
+
 def _initial_reference(case: Case, vehicle) -> ReferencePath:
     """The lane at the ego's lateral offset, from the CoG at t = 0 (the first CoG reference)."""
     road, y_off = case.road, case.lateral_offset
@@ -137,7 +150,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     res = simulate(pl, ctrl, lane, duration=duration, v0=case.v0, heading_offset=heading0,
                    hook=hook, hook_path=True, stop_at_standstill=False,
                    until=RunEnd(case, vehicle, sup), sensor=pert.sensor(),
-                   settle=SETTLE_S if sc.ego.steady_cornering else 0.0)
+                   settle=SETTLE_S if sc.ego.steady_cornering else 0.0,
+                   settle_curvature=_start_curvature(case, vehicle))
     run = judge(case, res, design, vehicle, sup, pl.name, tdesign)
     run.summary["accel_ceiling"] = config.accel_margin
     run.summary["accel_ceiling_validated"] = None if ceiling is None else ceiling.to_dict()

@@ -9,7 +9,8 @@ from pathlib import Path
 from swerve.report.campaign_stats import MISMATCH, CampaignStats, stats_of
 
 OUTCOME_COLOURS = {"avoided": "#2a8a3a", "braked": "#c78a00", "no_threat": "#7fb3d5",
-                   "collision": "#b3261e", "plant_error": "#6a1b9a", "refused": "#9e9e9e"}
+                   "collision": "#b3261e", "lost_control": "#e65100", "plant_error": "#6a1b9a",
+                   "refused": "#9e9e9e"}
 UNITS = {"speed_kmh": "km/h", "gap_m": "m", "mu": "", "design_mu": "",
          "obstacle_lateral_speed_mps": "m/s", "detection_delay_s": "s", "actuator_delay_s": "s",
          "actuator_hz": "Hz", "stiffness_scale": "", "gyro_bias_radps": "rad/s",

@@ -67,7 +67,7 @@ class CampaignStats:
         self.counts[out] += 1
         self.done += 1
         avoided = out == "avoided"
-        bad = r.get("verdict") == "avoid" and out in ("collision", "plant_error")
+        bad = r.get("verdict") == "avoid" and out in ("collision", "lost_control", "plant_error")
         below = avoided and (r.get("min_clearance_m") or 0.0) < self.y_safe - 0.01
         for axis in self.mismatch:
             g = self._g[(axis, r.get(axis))]

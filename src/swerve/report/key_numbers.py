@@ -24,6 +24,7 @@ _OUTCOMES = {
     "braked": "braked",
     "collision": "collision",
     "no_threat": "no threat",
+    "lost_control": "lost control: the car spun or left the road",
     "plant_error": "no verdict: the plant left its modelled range",
 }
 _VERDICTS = {"avoid": "evasive steering", "brake": "braking", "no_threat": "no threat"}
@@ -34,6 +35,7 @@ _ENDED_BY = {
     "standstill": "the ego car at a standstill",
     "passed": "the ego car past the obstacle (a sweep point)",
     "plant_error": "the plant left its modelled range",
+    "lost_control": "the car spun (it faced across its path)",
 }
 _FOLLOWER_NOTE = ("recorded followers in a replay do not react to the ego car: a car that "
                   "brakes or swerves in front of one is struck from behind by its recording")

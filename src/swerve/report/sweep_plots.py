@@ -13,7 +13,8 @@ from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 OUTCOME_COLOURS = {"avoided": "#4daf4a", "braked": "#377eb8", "collision": "#e41a1c",
-                   "no_threat": "#dddddd", "plant_error": "#984ea3", "refused": "#999999"}
+                   "lost_control": "#ff7f00", "no_threat": "#dddddd", "plant_error": "#984ea3",
+                   "refused": "#999999"}
 
 
 def _edges(values) -> np.ndarray:

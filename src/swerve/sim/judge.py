@@ -89,7 +89,8 @@ class RunSummary(dict):
 SUMMARY_FIELDS = {
     "schema_version": "version of this layout (SUMMARY_SCHEMA_VERSION)",
     "scenario": "the scenario's name",
-    "outcome": "avoided, braked, no_threat, collision or plant_error: what was executed",
+    "outcome": "avoided, braked, no_threat, collision, lost_control (spun or left the road by "
+               "more than LEFT_ROAD_M) or plant_error: what was executed",
     "verdict": "the last plan's verdict: avoid, brake or no_threat (None: never planned)",
     "policy": "steer-first or brake-first",
     "side": "left or right for an Avoid",
@@ -127,7 +128,7 @@ SUMMARY_FIELDS = {
     "plant_error": "why the plant left its modelled range",
     "obstacles_not_passed": "ids of road users the ego did not get past",
     "collisions": "every executed contact: obstacle id, time, speeds",
-    "ended_by": "what ended the run (duration, passed, map_end, standstill, ...)",
+    "ended_by": "what ended the run (duration, passed, map_end, standstill, lost_control, ...)",
     "beyond_map_from_s": "when the footprint left the mapped road [s]",
     "on_map_from_s": "when the footprint got onto the mapped road [s]",
     "goal_reached": "whether the CommonRoad planning problem's goal was reached",
@@ -220,12 +221,20 @@ def _polygons_at(mask, cx, cy, yaw, length: float, width: float) -> np.ndarray:
     return out
 
 
-def _outcome(collided: bool, res: SimResult, log) -> tuple[str, str]:
-    """(outcome, ended_by) of what was executed."""
+LEFT_ROAD_M = 0.5
+"""A footprint that crossed a road limit by more than this [m] left the road: the run is
+``lost_control``, not a success (a corner over the edge line by less gets a warning)."""
+
+
+def _outcome(collided: bool, res: SimResult, log, departure_m: float) -> tuple[str, str]:
+    """(outcome, ended_by) of what was executed: a collision, else a car that spun or left the
+    road (``lost_control``), else what the planning layer did."""
     if collided:
         outcome = "collision"
     elif not res.success:
         outcome = "plant_error"  # the plant left its modelled range before the end: no verdict
+    elif res.message == "lost_control" or departure_m > LEFT_ROAD_M:
+        outcome = "lost_control"
     elif log.braked:
         outcome = "braked"
     elif log.steered:
@@ -257,7 +266,8 @@ def _summary(case, res, design, vehicle, log, plant_name, tdesign, ego, clr, hit
     """The run's :class:`RunSummary` (:data:`SUMMARY_FIELDS`)."""
     sc, t = case.scenario, res.t
     cx, cy, yaw = ego
-    outcome, ended_by = _outcome(bool(hits), res, log)
+    departure = _road_departure(case.road, cx, cy, yaw, vehicle, case.limits)
+    outcome, ended_by = _outcome(bool(hits), res, log, departure)
     beyond, on_map = _on_map(case, t, cx, cy, vehicle)
     controller = sc.controller.name or DEFAULT_TRACKER
     needs = _margins_needed(log)
@@ -282,7 +292,7 @@ def _summary(case, res, design, vehicle, log, plant_name, tdesign, ego, clr, hit
         "peak_lateral_accel_g": metrics.peak_ay_g,
         "peak_sideslip_deg": metrics.peak_beta_deg,
         "min_clearance_m": _num(clr.min_distance_m),
-        "road_departure_m": _road_departure(case.road, cx, cy, yaw, vehicle, case.limits),
+        "road_departure_m": departure,
         "replans": max(0, sum(1 for e in log.events
                               if e.verdict is None or isinstance(e.verdict, Avoid | Brake)) - 1),
         "plan_latency_us": {"median": statistics.median(lat) if lat else None,
@@ -293,7 +303,9 @@ def _summary(case, res, design, vehicle, log, plant_name, tdesign, ego, clr, hit
                                else 1000.0 * log.latency_s),
         "planner_impl": "python" if log.config.kernels is None else "c",
         "warnings": (_start_warning(case.v0) + _map_warning(on_map, t)
-                     + _warnings(log, lat, needs) + _slip_warning(metrics.peak_beta_deg)),
+                     + _warnings(log, lat, needs) + _slip_warning(metrics.peak_beta_deg)
+                     + _promise_warnings(outcome, log, clr.min_distance_m, departure, last,
+                                         hits)),
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
         "plant": plant_name,
         "controller": controller,
@@ -403,6 +415,35 @@ def _warnings(log, latencies_us, needs: list[tuple[PlanEvent, float]]) -> list[s
         out.append(f"a plan took {max(latencies_us) / 1e3:.2f} ms to compute, more than the "
                    f"planner latency of {1e3 * lat_s:.0f} ms the run assumed ([planner] "
                    f"latency_ms): on the car it would have taken effect later")
+    return out
+
+
+CLEARANCE_TOL_M = 1e-3
+"""An executed Avoid's clearance may fall this much [m] short of y_safe before it is said."""
+IMPACT_TOL_MPS = 0.5
+"""A contact this much [m/s] faster than the Brake predicted is said: about what 50 ms of full
+braking takes off (the contact's time resolution and the brake's jerk ramp)."""
+
+
+def _promise_warnings(outcome: str, log, clearance, departure: float, last, hits) -> list[str]:
+    """What a run promised and did not deliver, where its outcome does not already say it: an
+    avoided run closer than y_safe or over a road limit, a Brake that hit harder than the
+    impact speed it predicted."""
+    out = []
+    y_safe = log.config.y_safe
+    if (outcome == "avoided" and clearance is not None and math.isfinite(clearance)
+            and clearance < y_safe - CLEARANCE_TOL_M):
+        out.append(f"the executed manoeuvre came {clearance:.3f} m from an obstacle, closer "
+                   f"than y_safe ({y_safe:g} m) it was planned with")
+    if outcome in ("avoided", "braked", "no_threat") and departure > 0.0:
+        out.append(f"the footprint crossed a road limit by {departure:.3f} m (a corner over "
+                   f"the edge; beyond {LEFT_ROAD_M:g} m the run is lost_control)")
+    if isinstance(last, Brake) and hits:
+        predicted = last.impact_speed_mps
+        hit = hits[0].relative_speed_mps
+        if predicted is not None and math.isfinite(predicted) and hit > predicted + IMPACT_TOL_MPS:
+            out.append(f"the Brake predicted an impact at {predicted:.1f} m/s; the contact "
+                       f"was at {hit:.1f} m/s")
     return out
 
 

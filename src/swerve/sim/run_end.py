@@ -2,19 +2,23 @@
 
 from __future__ import annotations
 
+import math
+
 from swerve.planning.obstacles import road_box
 
 STANDSTILL_MPS = 0.05
 """Below this speed [m/s] under braking the ego car is at a standstill."""
 _NONE = (None, None, None)
+HALF_PI = 0.5 * math.pi
 PASS_SETTLE_S = 2.0
 """A sweep point (``Case.stop_when_passed``) ends this long [s] after the ego car got past."""
 
 
 class RunEnd:
-    """What ends a run before its duration: the front bumper at the end of the mapped road,
-    the end of the recording, a standstill with nothing closing on the ego car in its lane,
-    or (a sweep point) the ego car past its obstacle; the reason, or None to go on."""
+    """What ends a run before its duration: the car spun (its body or course across its path:
+    ``lost_control``), the front bumper at the end of the mapped road, the end of the
+    recording, a standstill with nothing closing on the ego car in its lane, or (a sweep
+    point) the ego car past its obstacle; the reason, or None to go on."""
 
     def __init__(self, case, vehicle, sup) -> None:
         self.case, self.vehicle, self.sup = case, vehicle, sup
@@ -25,6 +29,8 @@ class RunEnd:
 
     def __call__(self, t: float, out, m) -> str | None:
         case, veh = self.case, self.vehicle
+        if not abs(m.dpsi) < HALF_PI or getattr(self.sup, "lost_control_at", None) is not None:
+            return "lost_control"  # the car spun: it faces across its path
         if case.end_at_map or case.stop_when_passed is not None:
             x, y, s = getattr(self.sup, "cog_at", _NONE)
             if x == out[0] and y == out[1]:  # the planning layer projected it this step

@@ -57,6 +57,7 @@ def simulate(
     until: Callable[[float, np.ndarray, Measurement], str | None] | None = None,
     settle: float = 0.0,
     prime_steer: float | None = None,
+    settle_curvature: float | None = None,
 ) -> SimResult:
     """Run the closed loop for ``duration`` s from the start of ``path`` at speed ``v0``.
 
@@ -75,6 +76,8 @@ def simulate(
     that ends tangent at its start (:func:`lead_in_arc`), the controller primed with the
     linear model's steady steering (``prime_steer``, :meth:`Controller.prime`); the offsets
     are then applied to the settled car, and the controller follows ``path`` with its states.
+    ``settle_curvature``: the arc's curvature [1/m] (None: the path's at its start; a recorded
+    road's is averaged, or a lanelet joint's kink at the start would be cornered on).
     """
     duration = check_range("duration", duration, 0.0, 3600.0, lo_open=True, unit="s")
     v0 = check_range("v0", v0, 0.0, 100.0, unit="m/s")
@@ -89,8 +92,10 @@ def simulate(
     n = int(round(duration / dt_control))
     noise = _noise(sensor, n)
     settle = check_range("settle", settle, 0.0, 600.0, unit="s")
+    k0 = float(path.kappa[0]) if settle_curvature is None else check_range(
+        "settle_curvature", settle_curvature, -1.0, 1.0, unit="1/m")
     _start(plant, controller, path, v0, settle, dt_control, sensor, lateral_offset,
-           heading_offset, prime_steer)
+           heading_offset, prime_steer, k0)
     L = np.zeros((n + 1, len(FIELDS)))
     pa = (path.s, path.x, path.y, path.psi, path.kappa)
     m = Measurement()
@@ -168,15 +173,14 @@ def _noise(sensor: SensorModel, n: int) -> np.ndarray:
 
 
 def _start(plant, controller, path, v0, settle, dt_control, sensor, lateral_offset,
-           heading_offset, prime_steer) -> None:
+           heading_offset, prime_steer, k0: float) -> None:
     """Put the car at the path's start with its offsets, the controller on the path (settled
-    in steady cornering first when ``settle`` > 0 on a curved start)."""
-    k0 = float(path.kappa[0])
+    in steady cornering of curvature k0 first when ``settle`` > 0 and k0 != 0)."""
     if settle > 0.0 and k0 != 0.0:
         # steady cornering at t = 0: the same closed loop, run first on the arc of the path's
         # initial curvature that ends where the path starts (tangent), unlogged; the plant and
         # the controller keep every state, and the controller then follows the path
-        simulate(plant, controller, lead_in_arc(path, v0 * settle, LEAD_OUT_M), settle, v0,
+        simulate(plant, controller, lead_in_arc(path, v0 * settle, LEAD_OUT_M, k0), settle, v0,
                  dt_control=dt_control, sensor=sensor, stop_at_standstill=False,
                  prime_steer=steady_steer(plant.vehicle, v0, plant.mu, k0))
         # exactly the run's start position (the settled car is there within its residual
@@ -215,11 +219,11 @@ LEAD_OUT_M = 300.0
 the arc's curvature there, never a curvature step at its end."""
 
 
-def lead_in_arc(path, before: float, after: float = 0.0):
-    """The arc of ``path``'s initial curvature from ``before`` [m] ahead of its start to
-    ``after`` [m] past it, tangent to the path at its start (station ``before`` of the arc):
-    where a car in steady cornering comes from."""
-    k0 = float(path.kappa[0])
+def lead_in_arc(path, before: float, after: float = 0.0, k0: float | None = None):
+    """The arc of ``path``'s initial curvature (or ``k0``) from ``before`` [m] ahead of its
+    start to ``after`` [m] past it, tangent to the path at its start (station ``before`` of the
+    arc): where a car in steady cornering comes from."""
+    k0 = float(path.kappa[0]) if k0 is None else float(k0)
     total = before + after
     unit = ReferencePath.from_curvature([0.0, total], [k0, k0], ds=0.1)
     xe, ye, pe = unit.pose_at(before)

@@ -87,6 +87,10 @@ def tracker_report(tracks, t: float, ego: EgoState) -> list[Obstacle]:
     return obs
 
 
+class LostControl(Exception):
+    """The car spun: its course crosses the road, so it has no lateral state to plan from."""
+
+
 class Supervisor:
     """The planning layer in the loop: detection, the :class:`Replanner`, reference switch,
     braking. ``transform`` turns a new ``Avoid`` into the one executed (Fig. 20's static plan)."""
@@ -110,6 +114,7 @@ class Supervisor:
         self._brake_for = None  # the id of the road user the active brake is for
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
+        self.lost_control_at: float | None = None  # when the car spun (the run ends there)
         self.cog_at = (math.nan, math.nan, math.nan)  # the last (x, y) projected, its station
         self.road_now = case.limits  # the planner's road where the ego car is
         # full braking as the car delivers it (:func:`swerve.sim.braking.braking_deceleration`,
@@ -198,6 +203,8 @@ class Supervisor:
             course = float(out[2]) + math.atan2(float(out[4]) + float(out[5]) * off,
                                                 max(float(out[3]), 0.5))
             psi = (course - fc.psi_path + math.pi) % (2.0 * math.pi) - math.pi
+            if not abs(psi) < 0.5 * math.pi:  # across the road or backwards: no lateral state
+                raise LostControl(f"the ego car's course is {psi:.2f} rad off the road")
             rho = float(out[5]) / v
             rho_path = float(self.road.curvature_at(pr.s))  # the lane the brake keeps to
         # what full braking would deliver now on this path: the planner's braking predictions
@@ -271,6 +278,13 @@ class Supervisor:
         return True
 
     def __call__(self, t: float, out, m) -> float:
+        try:
+            return self._decide(t, out, m)
+        except LostControl:  # the run ends here (RunEnd: "lost_control"), braking
+            self.lost_control_at = t
+            return self._brake(m)
+
+    def _decide(self, t: float, out, m) -> float:
         if self.braking and not self._release(t, out):
             return self._brake(m)
         if not any(t >= tr.detected_at for tr in self.tracks):

@@ -4,8 +4,8 @@ swerve's linear algebra is on matrices of a few to a few tens of rows (the discr
 model, the LQ gains, the margins' closed loops), where OpenBLAS's worker threads only cost,
 and badly once the cores are busy: on this project's 2-core machine with other processes
 running, a 7 x 7 matrix exponential took 1.4 ms with OpenBLAS's default threads and 23 us
-with one, and a campaign point about 3x longer (on idle cores both took ~36 us). So the ``swerve`` command, a design
-(:func:`swerve.control.design.design_cpc`) and a closed-loop run
+with one, and a campaign point about 3x longer (on idle cores both took ~36 us). So the
+``swerve`` command, a design (:func:`swerve.control.design.design_cpc`) and a closed-loop run
 (:func:`swerve.experiments.run.run_case`) call :func:`single_threaded_blas`: a process that
 uses them runs its BLAS on one thread from then on, unless ``SWERVE_KEEP_BLAS_THREADS=1``.
 """

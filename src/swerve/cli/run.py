@@ -11,6 +11,10 @@ from rich.console import Console
 from swerve.cli.app import _fail, _print_json, app, err
 from swerve.errors import SwerveError
 
+FAILED = ("collision", "lost_control", "plant_error")
+"""Outcomes ``swerve run`` exits 1 on: nothing was avoided, or the car did not stay in
+control or on the road, or the plant gave up."""
+
 
 @app.command()
 def run(
@@ -92,8 +96,7 @@ def run(
         _print_json(res.summary)
     else:
         _print_run(res.summary, report, static.summary if static is not None else None)
-    raise typer.Exit(1 if res.summary["outcome"] in ("collision", "lost_control", "plant_error")
-                     else 0)
+    raise typer.Exit(1 if res.summary["outcome"] in FAILED else 0)
 
 
 def _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacle_size,

@@ -67,13 +67,15 @@ def test_a_lanelet_kink_at_the_start_is_no_curve_to_corner_on():
 
 
 def test_an_undelivered_promise_is_said():
-    """An avoided run closer than y_safe (beyond CLEARANCE_TOL_M) or over a road limit, and a
-    Brake that hit harder than it predicted, each get a warning; a kept promise gets none."""
+    """An avoided run closer than y_safe (beyond CLEARANCE_TOL_M) or over a road limit, a
+    Brake that hit harder than it predicted and a contact before any plan each get a warning;
+    a kept promise gets none."""
     from swerve.planning import Brake
     from swerve.sim.clearance import Collision
     from swerve.sim.judge import CLEARANCE_TOL_M, IMPACT_TOL_MPS, _promise_warnings
 
-    log = types.SimpleNamespace(config=types.SimpleNamespace(y_safe=0.3))
+    log = types.SimpleNamespace(config=types.SimpleNamespace(y_safe=0.3),
+                                events=[types.SimpleNamespace(t=1.0)])
     assert _promise_warnings("avoided", log, 0.3 - 0.5 * CLEARANCE_TOL_M, 0.0, None, []) == []
     w = _promise_warnings("avoided", log, 0.3 - 2 * CLEARANCE_TOL_M, 0.0, None, [])
     assert len(w) == 1 and "closer than y_safe" in w[0]
@@ -88,3 +90,6 @@ def test_an_undelivered_promise_is_said():
     soft = [Collision(obstacle_id=0, t_s=2.0, kind="front",
                       relative_speed_mps=0.5 * IMPACT_TOL_MPS)]
     assert _promise_warnings("collision", log, 0.0, 0.0, brake, soft) == []
+    late = types.SimpleNamespace(config=log.config, events=[types.SimpleNamespace(t=2.5)])
+    w = _promise_warnings("collision", late, 0.0, 0.0, brake, soft)
+    assert len(w) == 1 and "came before any plan" in w[0]

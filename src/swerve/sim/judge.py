@@ -428,7 +428,7 @@ braking takes off (the contact's time resolution and the brake's jerk ramp)."""
 def _promise_warnings(outcome: str, log, clearance, departure: float, last, hits) -> list[str]:
     """What a run promised and did not deliver, where its outcome does not already say it: an
     avoided run closer than y_safe or over a road limit, a Brake that hit harder than the
-    impact speed it predicted."""
+    impact speed it predicted, a contact before any plan (the verdict is a later plan's)."""
     out = []
     y_safe = log.config.y_safe
     if (outcome == "avoided" and clearance is not None and math.isfinite(clearance)
@@ -444,6 +444,13 @@ def _promise_warnings(outcome: str, log, clearance, departure: float, last, hits
         if predicted is not None and math.isfinite(predicted) and hit > predicted + IMPACT_TOL_MPS:
             out.append(f"the Brake predicted an impact at {predicted:.1f} m/s; the contact "
                        f"was at {hit:.1f} m/s")
+    if hits:
+        before = [e for e in log.events if e.t <= hits[0].t_s + 1e-9]
+        if not before:  # the verdict reported was made after the contact, not before it
+            out.append(f"the first contact (obstacle {hits[0].obstacle_id}, {hits[0].kind}, "
+                       f"at {hits[0].t_s:.2f} s) came before any plan: the planner had not "
+                       f"acted on that road user (faster, from behind or cutting in); the "
+                       f"verdict reported is of a plan made after it")
     return out
 
 

@@ -339,14 +339,9 @@ def _friction(scenario, friction) -> float:
 
 
 def _ego_table(speed_kmh: float, y_off: float) -> EgoTable:
-    """``[ego]`` of an imported case: validated, but a CommonRoad start may be below a TOML
-    scenario's 5 km/h floor (at rest or at walking pace: checked by the importer)."""
-    floor = EgoTable.model_fields["speed_kmh"].metadata[0].ge
-    if speed_kmh >= floor:
-        return EgoTable(speed_kmh=speed_kmh, lateral_offset_m=y_off)
-    return EgoTable.model_construct(speed_kmh=speed_kmh,
-                                    **EgoTable(lateral_offset_m=y_off).model_dump(
-                                        exclude={"speed_kmh"}))
+    """``[ego]`` of an imported case: the offset validated, the speed the importer checked (a
+    CommonRoad start may be below a TOML scenario's 5 km/h floor: at rest or walking pace)."""
+    return EgoTable(lateral_offset_m=y_off).model_copy(update={"speed_kmh": speed_kmh})
 
 
 def _settings(name, source, duration, vehicle, mu, limits: RoadLimits, v0, y_off, plant):

@@ -43,12 +43,15 @@ def bench_campaign(workers: int = 1, *, limit: int | None = None,
         client.wait_for_workers(workers)
         groups = _by_design(camp.scenario, pts)
         # warm every worker (imports, numba caches) on one throw-away point
-        warm = client.submit(design_for, camp.scenario, next(iter(groups)), pure=False)
+        warm = client.submit(design_for, camp.scenario, next(iter(groups)),
+                             plant="single-track", pure=False)
         # (through run_chunk: its first chunk also freezes the worker's heap)
         wait([client.submit(run_chunk, camp.scenario, pts[:1], warm, "single-track", False,
                             pure=False, workers=[w]) for w in client.scheduler_info()["workers"]])
         t0 = time.perf_counter()
-        designs = {k: client.submit(design_for, camp.scenario, k, pure=False) for k in groups}
+        # a design: the CPC's, the tracker's and its validated ceiling (swerve design's)
+        designs = {k: client.submit(design_for, camp.scenario, k, plant="single-track",
+                                    pure=False) for k in groups}
         wait(list(designs.values()))
         t_design = time.perf_counter() - t0
         t1 = time.perf_counter()

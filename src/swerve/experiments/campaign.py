@@ -439,13 +439,23 @@ def run_points(camp: Campaign, sink: Callable[[list[dict]], object], *, workers:
         return _stream(client, camp, sink, done, oracles, n_done, total, progress)
 
 
+def _design_options(camp: Campaign) -> dict:
+    """:func:`design_for`'s options for this campaign's points: its design phase also makes the
+    tracker designs and ceilings its runs derive."""
+    from swerve.experiments.points import scenario_tables
+
+    plant = camp.plant or scenario_tables(camp.scenario)[2]
+    return {"plant": plant, "controller": camp.controller,
+            "keep_min_period": camp.keep_min_period}
+
+
 def _stream_here(camp: Campaign, sink, done, oracles, n_done: int, total: int,
                  progress) -> int:
     """:func:`run_points` in this process: one design at a time."""
     key = design = None
     for k, pts in _todo_chunks(camp, done):
         if k != key:
-            key, design = k, design_for(*k)
+            key, design = k, design_for(*k, **_design_options(camp))
         rows = run_chunk(k[0], pts, design, camp.plant, oracles, camp.planner_impl,
                          keep_min_period=camp.keep_min_period, controller=camp.controller,
                          freeze=False)
@@ -483,7 +493,8 @@ def _stream(client, camp: Campaign, sink, done, oracles, n_done: int, total: int
             current[0] = key
             _release_idle(designs, key)
         if key not in designs:
-            designs[key] = [client.submit(design_for, *key, pure=True), 0]
+            designs[key] = [client.submit(design_for, *key, **_design_options(camp),
+                                          pure=True), 0]
         designs[key][1] += 1
         fut = client.submit(run_chunk, key[0], pts, designs[key][0], camp.plant,
                             oracles, camp.planner_impl, keep_min_period=camp.keep_min_period,

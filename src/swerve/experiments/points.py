@@ -210,8 +210,46 @@ def _base(source: str) -> tuple[float, float, float]:
     return (sc.ego.speed_kmh, sc.road.friction, gap)
 
 
-def design_for(source: str, key: tuple):
-    """The CPC design of a design point (speed [km/h], friction designed for)."""
+def design_for(source: str, key: tuple, *, plant: str | None = None,
+               controller: str | None = None, keep_min_period: bool = False):
+    """The CPC design of a design point (speed [km/h], friction designed for). With ``plant``
+    it also makes, in this process, what every run of the point derives from its design: the
+    tracker's own design (``controller``, None: the scenario's) and its validated ceiling on
+    that plant (as :func:`swerve.experiments.run.run_case` asks for them): the design phase of
+    a campaign, so a worker's chunks find them made."""
+    design = _cpc_design(source, key)
+    if plant is not None:
+        _derived(source, design, plant, controller, keep_min_period)
+    return design
+
+
+def _derived(source: str, design, plant: str, controller: str | None,
+             keep_min_period: bool) -> None:
+    """Make (and keep, in their caches) the tracker design and the ceiling of a design."""
+    from swerve.control.trackers import DEFAULT_TRACKER, MODELLED, tracker_design
+    from swerve.sim.ceiling import validated_ceiling
+
+    planner, tracker, _ = scenario_tables(source)
+    name = controller or tracker or DEFAULT_TRACKER
+    td = tracker_design(name, design)
+    if planner.error_aware and name in MODELLED:
+        T_min = planner.min_period_s if keep_min_period else None
+        validated_ceiling(td, plant, T_min or td.T_min)
+
+
+def scenario_tables(source: str) -> tuple:
+    """(``[planner]`` table, ``[controller] name``, ``[plant] model``) of a point's scenario;
+    a CommonRoad file's are the importer's (the file is not read)."""
+    if _is_xml(source):
+        from swerve.scenarios.schema import PlannerTable, PlantTable
+
+        return PlannerTable(), None, PlantTable().model
+    sc = _scenario(source)
+    return sc.planner, sc.controller.name, sc.plant.model
+
+
+def _cpc_design(source: str, key: tuple):
+    """The CPC design of a design point."""
     from swerve.control.design import design_cpc
     from swerve.vehicle.actuator import ActuatorParams
 
@@ -311,4 +349,5 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
 
 
 __all__ = ["MAX_VALUES", "OUTCOMES", "ROW_KEYS", "SETTLE_S", "XML_VEHICLE", "check_source",
-           "default_mu", "design_for", "parse_values", "point_case", "run_point"]
+           "default_mu", "design_for", "parse_values", "point_case", "run_point",
+           "scenario_tables"]

@@ -41,6 +41,7 @@ from swerve.sim.ceiling import U_MAX, validated_ceiling
 from swerve.sim.judge import SUMMARY_SCHEMA_VERSION, RunResult, judge  # noqa: F401
 from swerve.sim.oracles import run_oracles  # noqa: F401
 from swerve.sim.perturb import Perturbation
+from swerve.sim.quiet import quiet_loop
 from swerve.sim.run_end import RunEnd
 from swerve.sim.supervisor import (  # noqa: F401  (re-exported: the run's public names)
     CURVATURE_WINDOW_M,
@@ -97,7 +98,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
              supervisor_factory: SupervisorFactory | None = None,
              progress=None, oracles: bool = True, design=None,
              on_judged: Callable[[RunResult], object] | None = None,
-             perturb: Perturbation | None = None, planner_impl: str = "python") -> RunResult:
+             perturb: Perturbation | None = None, planner_impl: str = "python",
+             compiled: bool = True) -> RunResult:
     """Design, simulate and judge one case; ``static_only`` swaps in the Fig. 20 plan.
 
     ``supervisor_factory`` replaces swerve's planning layer (None: :class:`Supervisor`).
@@ -111,7 +113,9 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     may be for another friction than the road's (the controller and the planner assume the
     design's). ``planner_impl``: ``python`` (swerve's numba kernels) or ``c`` (the exported C
     planner, :func:`swerve.export.c_planner.default_planner`: compiled on first use with the
-    system compiler and kept in the user's cache), the same plans.
+    system compiler and kept in the user's cache), the same plans. ``compiled``: the quiet
+    stretches of the closed loop run compiled (:mod:`swerve.sim.quiet`: the same run, bit for
+    bit, faster); False runs every step in Python.
     """
     single_threaded_blas()  # small matrices: BLAS threads only cost (swerve.runtime)
     sc = case.scenario
@@ -143,13 +147,17 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
             progress(t, duration)
         return sup(t, out, m)
 
+    end = RunEnd(case, vehicle, sup)
+    quiet = quiet_loop(sup, ctrl, pl, end, None if progress is None else
+                       (lambda t: progress(t, duration))) if compiled else None
+
     # heading_offset is relative to the road at the CoG: the lane's own start may differ by
     # its spline's end effect (0 for a TOML road)
     _, _, p_road = case.road.pose_at(case.s_front0 - vehicle.cog_to_front)
     heading0 = case.heading_offset + (p_road - float(lane.psi[0]))
     res = simulate(pl, ctrl, lane, duration=duration, v0=case.v0, heading_offset=heading0,
                    hook=hook, hook_path=True, stop_at_standstill=False,
-                   until=RunEnd(case, vehicle, sup), sensor=pert.sensor(),
+                   until=end, sensor=pert.sensor(), quiet=quiet,
                    settle=SETTLE_S if sc.ego.steady_cornering else 0.0,
                    settle_curvature=_start_curvature(case, vehicle))
     run = judge(case, res, design, vehicle, sup, pl.name, tdesign)

@@ -58,6 +58,7 @@ def simulate(
     settle: float = 0.0,
     prime_steer: float | None = None,
     settle_curvature: float | None = None,
+    quiet=None,
 ) -> SimResult:
     """Run the closed loop for ``duration`` s from the start of ``path`` at speed ``v0``.
 
@@ -78,6 +79,8 @@ def simulate(
     are then applied to the settled car, and the controller follows ``path`` with its states.
     ``settle_curvature``: the arc's curvature [1/m] (None: the path's at its start; a recorded
     road's is averaged, or a lanelet joint's kink at the start would be cornered on).
+    ``quiet``: runs the steps where the hook only watches, compiled, the same arithmetic
+    (:class:`swerve.sim.quiet.QuietLoop`; None: every step here).
     """
     duration = check_range("duration", duration, 0.0, 3600.0, lo_open=True, unit="s")
     v0 = check_range("v0", v0, 0.0, 100.0, unit="m/s")
@@ -111,7 +114,14 @@ def simulate(
     nr = noise[:, 0].tolist()
     ne = noise[:, 1].tolist()
     npsi = noise[:, 2].tolist()
-    for k in range(n + 1):
+    k = -1
+    while k < n:
+        k += 1
+        if quiet is not None and k < n:  # the quiet stretch from k, compiled (if any)
+            k1, i1, dc = quiet(k, n, dt_control, path, i_seg, L, stop_at_standstill, noise,
+                               bias)
+            if k1 > k:  # steps k..k1-1 are done: step k1 (the last: n) is run here
+                k, i_seg, delta_cmd = k1, i1, dc
         t = k * dt_control
         # one compiled call projects, logs the row and hands back plain Python floats (numpy
         # scalars would make every operation of the controller step several times slower)

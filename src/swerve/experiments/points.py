@@ -138,10 +138,9 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
                                duration_s=_duration(gap_m, ob.length_m, 0.0, v, length))
         return dataclasses.replace(case, stop_when_passed=case.tracks[-1].id)
     from swerve.experiments.run import case_from_scenario
-    from swerve.scenarios.builtin import load
     from swerve.scenarios.schema import Scenario
 
-    sc = load(source)
+    sc = _scenario(source)  # parsed once (immutable), each point a copy of its tables
     name = sc.scenario.name + point
     d = sc.to_dict()
     d["ego"]["speed_kmh"] = speed_kmh

@@ -238,27 +238,63 @@ def _blocks(x, y):
     return cen, rad
 
 
+@njit(cache=True, inline="always")
+def _dist(dx, dy):
+    """|(dx, dy)| for pruning (within an ulp of hypot: the bounds carry a 1e-12 slack)."""
+    return math.sqrt(dx * dx + dy * dy)
+
+
+SUPER = 16
+"""Blocks per super-block of :func:`_nearest_pruned`."""
+
+
 @njit(cache=True)
-def _nearest_pruned(x, y, px, py, cen, rad, dc):
-    """The global nearest sample (the first of equals, as :func:`_nearest_sample`'s global
-    scan), scanning only the blocks that can hold it: a block whose centre is farther than the
-    nearest centre by more than its radius cannot (triangle inequality)."""
+def _supers(x, y, cen, rad):
+    """(centre sample, radius) of each super-block of SUPER blocks: no sample of its blocks is
+    farther from its centre than the radius (each block's centre distance plus its radius)."""
     nb = cen.shape[0]
-    ub = np.inf
-    for b in range(nb):
-        dc[b] = math.hypot(x[cen[b]] - px, y[cen[b]] - py)
-        ub = min(ub, dc[b])
+    ns = (nb + SUPER - 1) // SUPER
+    scen = np.empty(ns, dtype=np.int64)
+    srad = np.empty(ns)
+    for q in range(ns):
+        lo = q * SUPER
+        hi = min(lo + SUPER, nb)
+        c = cen[(lo + hi - 1) // 2]
+        r = 0.0
+        for b in range(lo, hi):
+            r = max(r, math.hypot(x[cen[b]] - x[c], y[cen[b]] - y[c]) + rad[b])
+        scen[q] = c
+        srad[q] = r * (1.0 + 1e-12) + 1e-12
+    return scen, srad
+
+
+@njit(cache=True)
+def _nearest_pruned(x, y, px, py, cen, rad, scen, srad, j0):
+    """The global nearest sample (the first of equals, as :func:`_nearest_sample`'s global
+    scan), scanning only the super-blocks and blocks that can hold it: one whose centre is
+    farther than a known distance by more than its radius cannot (triangle inequality). The
+    first known distance is to sample ``j0`` (any sample: a point near the last one's nearest
+    prunes almost everything at once), then to each centre."""
+    ub = _dist(x[j0] - px, y[j0] - py)
+    for q in range(scen.shape[0]):
+        ub = min(ub, _dist(x[scen[q]] - px, y[scen[q]] - py))
     n = x.shape[0]
+    nb = cen.shape[0]
     best = -1
     dbest = np.inf
-    for b in range(nb):
-        if dc[b] - rad[b] > ub * (1.0 + 1e-12) + 1e-12:
+    for q in range(scen.shape[0]):
+        if _dist(x[scen[q]] - px, y[scen[q]] - py) - srad[q] > ub * (1.0 + 1e-12) + 1e-12:
             continue
-        for j in range(b * BLOCK, min(b * BLOCK + BLOCK, n)):
-            d = (x[j] - px) ** 2 + (y[j] - py) ** 2
-            if d < dbest:
-                dbest = d
-                best = j
+        for b in range(q * SUPER, min(q * SUPER + SUPER, nb)):
+            dcb = _dist(x[cen[b]] - px, y[cen[b]] - py)
+            ub = min(ub, dcb)
+            if dcb - rad[b] > ub * (1.0 + 1e-12) + 1e-12:
+                continue
+            for j in range(b * BLOCK, min(b * BLOCK + BLOCK, n)):
+                d = (x[j] - px) ** 2 + (y[j] - py) ** 2
+                if d < dbest:
+                    dbest = d
+                    best = j
     return best
 
 
@@ -273,9 +309,10 @@ def project_many(s, x, y, psi, kappa, px, py):
     psi_out = np.empty(m)
     k_out = np.empty(m)
     cen, rad = _blocks(x, y)
-    dc = np.empty(cen.shape[0])
+    scen, srad = _supers(x, y, cen, rad)
+    j = 0
     for k in range(m):
-        j = _nearest_pruned(x, y, px[k], py[k], cen, rad, dc)
+        j = _nearest_pruned(x, y, px[k], py[k], cen, rad, scen, srad, j)
         _, s_out[k], e_out[k], psi_out[k], k_out[k] = _project_from(
             s, x, y, psi, kappa, px[k], py[k], j
         )

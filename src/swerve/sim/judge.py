@@ -499,13 +499,11 @@ def _road_departure(road, cx, cy, yaw, vehicle, limits) -> float:
     """Largest excursion [m] of a footprint corner beyond a road limit (0 if none)."""
     c, s = np.cos(yaw), np.sin(yaw)
     hl, hw = 0.5 * vehicle.length, 0.5 * vehicle.width
-    worst = 0.0
-    for dx, dy in ((hl, hw), (hl, -hw), (-hl, hw), (-hl, -hw)):
-        px = cx + c * dx - s * dy
-        py = cy + s * dx + c * dy
-        _, e = road.to_frenet(px, py)
-        worst = max(worst, float(np.max(e - limits.left)), float(np.max(limits.right - e)))
-    return max(worst, 0.0)
+    corners = ((hl, hw), (hl, -hw), (-hl, hw), (-hl, -hw))
+    px = np.concatenate([cx + c * dx - s * dy for dx, dy in corners])
+    py = np.concatenate([cy + s * dx + c * dy for dx, dy in corners])
+    _, e = road.to_frenet(px, py)  # every corner of every row, in one global projection
+    return max(float(np.max(e - limits.left)), float(np.max(limits.right - e)), 0.0)
 
 
 def _kind(v) -> str | None:

@@ -13,6 +13,7 @@ it was asked for, from the measured state. What it did is a typed :class:`Planni
 
 from __future__ import annotations
 
+import collections
 import math
 import time
 from collections.abc import Callable
@@ -54,6 +55,11 @@ is a threat (braking to the threat's speed, not to a standstill behind a moving 
 RELEASE_DV_MPS = 0.1
 """The brake is released only once the ego car is no more than this [m/s] faster than the road
 user it braked for (which it may have passed through after a contact: then it stops)."""
+
+
+WARMED_KEPT = 256
+"""Warm-ups a process remembers (:meth:`Supervisor._warm_up`)."""
+_WARMED: collections.OrderedDict = collections.OrderedDict()
 
 
 @dataclass
@@ -139,7 +145,17 @@ class Supervisor:
 
     def _warm_up(self) -> None:
         """One throw-away plan, so that latencies measure planning, not numba dispatch (nor
-        the tracking model's transforms at the initial speed)."""
+        the tracking model's transforms at the initial speed); once per process for the same
+        planner, road, tracking model and start (a campaign's points of one design): what it
+        warms stays warm, and it changes no plan (every cache it fills is of pure functions)."""
+        key = (id(self.predict), self.config, self.limits, self._v_warm,
+               self.case.lateral_offset, self.vehicle.length, self.vehicle.width)
+        if key in _WARMED:
+            _WARMED.move_to_end(key)
+            return
+        _WARMED[key] = self.predict  # held: its id is not reused while the key is kept
+        while len(_WARMED) > WARMED_KEPT:
+            _WARMED.popitem(last=False)
         if self.predict is not None:
             self.predict.warm(self._v_warm)
         y0 = self.case.lateral_offset

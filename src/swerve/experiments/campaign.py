@@ -334,8 +334,12 @@ def _client(workers: int, scheduler: str | None):
     with dask.config.set({"distributed.admin.low-level-log-length": DASK_LOG_LENGTH}):
         if scheduler is None:
             # no statistical profiler in the workers: its per-task call trees cost a worker
-            # about 13 KB a point (kept for the last 1000 s) and a stack sample every 10 ms
-            with dask.config.set({"distributed.worker.profile.enabled": False}):
+            # about 13 KB a point (kept for the last 1000 s) and a stack sample every 10 ms;
+            # and glibc's own malloc trimming (the nanny's MALLOC_TRIM_THRESHOLD_ fixes the
+            # threshold, so every array over 128 KiB is mmapped and unmapped anew: a point
+            # took 1.5x as long in a worker as in this process)
+            with dask.config.set({"distributed.worker.profile.enabled": False,
+                                  "distributed.nanny.pre-spawn-environ": _worker_environ()}):
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                        processes=True, dashboard_address=None)
             client = Client(cluster)
@@ -347,6 +351,16 @@ def _client(workers: int, scheduler: str | None):
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def _worker_environ() -> dict:
+    """The environment a local cluster's nanny gives its workers: Dask's, without
+    ``MALLOC_TRIM_THRESHOLD_`` (see :func:`_client`)."""
+    import dask
+
+    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
+    return env
 
 
 def design_groups(camp: Campaign):

@@ -10,6 +10,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
+from numba import njit
 
 # 8-point Gauss-Legendre rule on [0, 1]: exact for polynomials of degree 15.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
@@ -42,6 +43,30 @@ def _heading_at(s: np.ndarray, s_k: np.ndarray, k_k: np.ndarray, psi_k: np.ndarr
     return psi_k[piece] + k_k[piece] * t + 0.5 * slope * t * t
 
 
+@njit(cache=True)
+def _gl_steps(a, h, s_k, k_k, psi_k, piece):
+    """(dx, dy) of each interval [a, a + h]: 8-point Gauss-Legendre of (cos, sin) of the exact
+    heading of its curvature piece (:func:`_heading_at`'s arithmetic, numpy's pairwise order
+    of the 8 terms)."""
+    m = a.shape[0]
+    dx = np.empty(m)
+    dy = np.empty(m)
+    c = np.empty(8)
+    sn = np.empty(8)
+    for i in range(m):
+        p = piece[i]
+        hp = s_k[p + 1] - s_k[p]
+        slope = (k_k[p + 1] - k_k[p]) / (hp if hp > 0.0 else 1.0)
+        for q in range(8):
+            t = (a[i] + h[i] * _GL_X[q]) - s_k[p]
+            ph = psi_k[p] + k_k[p] * t + 0.5 * slope * t * t
+            c[q] = math.cos(ph) * _GL_W[q]
+            sn[q] = math.sin(ph) * _GL_W[q]
+        dx[i] = (((c[0] + c[1]) + (c[2] + c[3])) + ((c[4] + c[5]) + (c[6] + c[7]))) * h[i]
+        dy[i] = (((sn[0] + sn[1]) + (sn[2] + sn[3])) + ((sn[4] + sn[5]) + (sn[6] + sn[7]))) * h[i]
+    return dx, dy
+
+
 def integrate_curvature(s_knots: np.ndarray, kappa_knots: np.ndarray, x0: float, y0: float,
                         psi0: float, ds: float) -> Arrays:
     """Sample a path with curvature piecewise linear between knots (heading exact, Gauss x, y).
@@ -58,10 +83,8 @@ def integrate_curvature(s_knots: np.ndarray, kappa_knots: np.ndarray, x0: float,
     h = b - a
     mid = 0.5 * (a + b)
     piece = np.clip(np.searchsorted(s_knots, mid, side="right") - 1, 0, len(s_knots) - 2)
-    nodes = a[:, None] + h[:, None] * _GL_X[None, :]
-    ph = _heading_at(nodes, s_knots, kappa_knots, psi_k, piece[:, None])
-    dx = (np.cos(ph) * _GL_W).sum(axis=1) * h
-    dy = (np.sin(ph) * _GL_W).sum(axis=1) * h
+    dx, dy = _gl_steps(a, h, np.asarray(s_knots, dtype=float),
+                       np.asarray(kappa_knots, dtype=float), psi_k, piece)
     xb = x0 + np.concatenate(([0.0], np.cumsum(dx)))
     yb = y0 + np.concatenate(([0.0], np.cumsum(dy)))
     idx = np.searchsorted(br, s)

@@ -1,6 +1,6 @@
-"""``ReferencePath.to_frenet`` (the judge's projections of a whole run): each point's answer is
-the global scan's (the first of the nearest samples, then the projection from it), whatever
-the road and wherever the points, in whatever order."""
+"""The road's compiled kernels are the algorithms they replace: ``ReferencePath.to_frenet`` (the
+judge's projections of a whole run) is the global scan's answer whatever the road and wherever the
+points, in whatever order; the curvature integration is numpy's Gauss-Legendre rule."""
 
 from __future__ import annotations
 
@@ -42,3 +42,31 @@ def test_every_point_is_the_global_scans(kappas, length, seed, shuffle):
     s, e = path.to_frenet(px, py)
     s0, e0 = _scan(path, px, py)
     assert np.array_equal(s, s0) and np.array_equal(e, e0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(-0.05, 0.05, **F), min_size=2, max_size=6),
+       st.floats(20.0, 2000.0, **F), st.floats(-3.0, 3.0, **F), st.booleans())
+def test_curvature_integration_is_gauss_legendre_of_the_exact_heading(kappas, length, psi0,
+                                                                      step):
+    """The compiled 8-point Gauss-Legendre steps of :func:`integrate_curvature` are numpy's
+    vectorised rule on every interval (to 1e-12 m: its own error is below 1e-9 m on 500 m)."""
+    from swerve.road import sampling as S
+
+    s_k = np.linspace(0.0, length, len(kappas))
+    if step and len(kappas) > 3:
+        s_k[2] = s_k[1]  # a curvature step
+    k_k = np.array(kappas)
+    s, x, y, _, _ = S.integrate_curvature(s_k, k_k, 1.0, -2.0, psi0, 0.1)
+    psi_k = S._heading_pieces(s_k, k_k, psi0)
+    br = np.union1d(s, s_k)
+    a, h = br[:-1], np.diff(br)
+    piece = np.clip(np.searchsorted(s_k, 0.5 * (a + br[1:]), side="right") - 1, 0,
+                    len(s_k) - 2)
+    ph = S._heading_at(a[:, None] + h[:, None] * S._GL_X[None, :], s_k, k_k, psi_k,
+                       piece[:, None])
+    idx = np.searchsorted(br, s)
+    xr = 1.0 + np.concatenate(([0.0], np.cumsum((np.cos(ph) * S._GL_W).sum(axis=1) * h)))
+    yr = -2.0 + np.concatenate(([0.0], np.cumsum((np.sin(ph) * S._GL_W).sum(axis=1) * h)))
+    np.testing.assert_allclose(x, xr[idx], rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(y, yr[idx], rtol=0.0, atol=1e-12)

@@ -100,6 +100,8 @@ def _traffic(draw):
     pert = Perturbation(gyro_bias=draw(st.sampled_from([0.0, 0.01])),
                         position_noise=draw(st.sampled_from([0.0, 0.05])),
                         stiffness_scale=draw(st.sampled_from([1.0, 0.8])),
+                        track_dropout=draw(st.sampled_from([0.0, 0.2])),
+                        track_jitter=draw(st.sampled_from([0.0, 0.1])),
                         seed=draw(st.integers(0, 3)))
     return sc, pert
 
@@ -112,8 +114,28 @@ def test_random_traffic_cars_and_sensors_are_the_python_loops_runs(sc_pert):
 
 
 def test_it_stands_aside_where_it_does_not_apply():
-    """Another tracker, another plant or a flickering tracker: every step in Python."""
+    """Another tracker or another plant: every step in Python."""
     case = case_from_scenario(load("paper-scenario-1"))
     assert _same_run(case.with_controller("cpc")) == 0.0
     assert _same_run(case, plant="commonroad-mb") == 0.0
-    assert _same_run(case, perturb=Perturbation(track_jitter=0.1, seed=1)) == 0.0
+
+
+def test_a_flickering_tracker_runs_compiled():
+    """Dropped and jittered reports (the paper's flickering tracks) change no quiet step."""
+    case = case_from_scenario(load("paper-scenario-1"))
+    share = _same_run(case, perturb=Perturbation(track_dropout=0.3, track_jitter=0.1, seed=2))
+    assert share > 0.5, f"only {share:.0%} of the steps ran compiled"
+
+
+def test_a_flickering_report_depends_on_its_time_alone():
+    """The same road user at the same time flickers the same, whatever was asked before."""
+    from swerve.planning import Obstacle
+
+    f = Perturbation(track_dropout=0.3, track_jitter=0.1, seed=5).tracker()
+    obs = [Obstacle(s=30.0, y=0.0, length=4.0, width=1.8, id=i) for i in range(4)]
+    first = [f(obs, 0.01 * k) for k in range(50)]
+    again = [f(obs, 0.01 * k) for k in range(49, -1, -1)][::-1]
+    assert first == again
+    kept = sum(len(r) for r in first) / (4 * 50)
+    assert 0.5 < kept < 0.9  # 70 % expected: 140 of 200 reports, a binomial std of 6.5
+    assert any(r and r[0].s != 30.0 for r in first)

@@ -20,6 +20,7 @@ road's) is the campaign's business: it designs for it and passes that design in.
 from __future__ import annotations
 
 import dataclasses
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,25 +69,43 @@ class Perturbation:
         return SensorModel(yaw_rate_bias=self.gyro_bias, lateral_noise=self.position_noise,
                            seed=self.seed)
 
-    def tracker(self):
-        """``flicker(reports) -> reports`` (None: the tracker reports every road user exactly)."""
+    def tracker(self) -> Flicker | None:
+        """The flickering tracker (None: the tracker reports every road user exactly)."""
         if self.track_dropout == 0.0 and self.track_jitter == 0.0:
             return None
-        rng = np.random.default_rng(self.seed + 7919)  # apart from the sensor's stream
-        p, sd = self.track_dropout, self.track_jitter
-
-        def flicker(reports: list[Obstacle]) -> list[Obstacle]:
-            out = []
-            for o in reports:
-                if p > 0.0 and rng.random() < p:
-                    continue
-                if sd > 0.0:
-                    ds, dy = rng.normal(0.0, sd, 2)
-                    o = dataclasses.replace(o, s=o.s + float(ds), y=o.y + float(dy))
-                out.append(o)
-            return out
-
-        return flicker
+        return Flicker(self.track_dropout, self.track_jitter, self.seed)
 
 
-__all__ = ["Perturbation"]
+class Flicker:
+    """``flicker(reports, t) -> reports``: each report at time t dropped with probability
+    ``p`` and its station and offset jittered by ``sd`` [m] (std), from draws seeded by the
+    seed, the time (to the microsecond) and the road user's id alone: a road user's report at a
+    time flickers the same whichever other times were looked at (the closed loop's compiled
+    quiet stretches do not look: :mod:`swerve.sim.quiet`)."""
+
+    def __init__(self, p: float, sd: float, seed: int) -> None:
+        self.p, self.sd, self.seed = float(p), float(sd), int(seed) + 7919  # apart from the
+        # sensor's stream
+
+    def __call__(self, reports: list[Obstacle], t: float) -> list[Obstacle]:
+        out = []
+        when = int(round(float(t) * 1e6))
+        for o in reports:
+            rng = np.random.default_rng((self.seed, max(when, 0), _id_key(o.id)))
+            if self.p > 0.0 and rng.random() < self.p:
+                continue
+            if self.sd > 0.0:
+                ds, dy = rng.normal(0.0, self.sd, 2)
+                o = dataclasses.replace(o, s=o.s + float(ds), y=o.y + float(dy))
+            out.append(o)
+        return out
+
+
+def _id_key(i) -> int:
+    """A road user's id as a seed word: itself if a non-negative int, else a CRC of it."""
+    if isinstance(i, int) and i >= 0:
+        return i
+    return zlib.crc32(repr(i).encode())
+
+
+__all__ = ["Flicker", "Perturbation"]

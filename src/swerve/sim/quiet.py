@@ -13,8 +13,10 @@ ego speed off the plan's, the brake's next look, a gain re-read off the schedule
 reason to end the run, a non-finite command): the Python loop then runs that step as always.
 
 It applies to swerve's own planning layer with the default tracker (``lqr-preview``) on the
-single-track plant, without a flickering tracker or recorded (sampled) tracks; anything else
-runs as before (:func:`quiet_loop` returns None).
+single-track plant, without recorded (sampled) tracks; anything else runs as before
+(:func:`quiet_loop` returns None). A flickering tracker (:class:`swerve.sim.perturb.Flicker`)
+changes no quiet step: it drops and jitters reports, never their velocities or ids, and its
+draws depend on the time, not on the steps looked at before.
 """
 
 from __future__ import annotations
@@ -338,7 +340,7 @@ class QuietLoop:
         """Whether the supervisor, the run end and the plant are in a state a quiet stretch
         can start from."""
         sup, rp = self.sup, self.sup.replanner
-        if sup._pending or sup.lost_control_at is not None or sup.flicker is not None:
+        if sup._pending or sup.lost_control_at is not None:
             return False
         if self.plant._last_duration != dt_control or self.plant._n < 1:
             return False
@@ -413,7 +415,7 @@ def quiet_loop(sup, ctrl, plant, end, progress=None) -> QuietLoop | None:
     if not (type(sup) is Supervisor and type(ctrl) is ScheduledLQRPreview
             and type(plant) is SingleTrackPlant and type(end) is RunEnd):
         return None
-    if sup.transform is not None or sup.flicker is not None:
+    if sup.transform is not None:
         return None
     if any(tr.samples is not None for tr in sup.tracks):
         return None

@@ -243,7 +243,7 @@ class Supervisor:
 
     def _obstacles(self, t: float, ego: EgoState) -> list[Obstacle]:
         obs = tracker_report(self.tracks, t, ego)
-        return obs if self.flicker is None else self.flicker(obs)
+        return obs if self.flicker is None else self.flicker(obs, t)
 
     def _brake(self, m) -> float:
         """Full braking, less on a bend: each axle keeps lateral grip for the path (ESC-like)."""

@@ -16,6 +16,7 @@ from __future__ import annotations
 import collections
 import math
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -57,7 +58,7 @@ RELEASE_DV_MPS = 0.1
 user it braked for (which it may have passed through after a contact: then it stops)."""
 
 
-WARMED_KEPT = 256
+WARMED_KEPT = 64
 """Warm-ups a process remembers (:meth:`Supervisor._warm_up`)."""
 _WARMED: collections.OrderedDict = collections.OrderedDict()
 
@@ -150,10 +151,12 @@ class Supervisor:
         warms stays warm, and it changes no plan (every cache it fills is of pure functions)."""
         key = (id(self.predict), self.config, self.limits, self._v_warm,
                self.case.lateral_offset, self.vehicle.length, self.vehicle.width)
-        if key in _WARMED:
-            _WARMED.move_to_end(key)
+        ref = _WARMED.get(key, False)
+        if ref is not False and (ref() if ref is not None else None) is self.predict:
+            _WARMED.move_to_end(key)  # (a model gone, its id reused, is warmed anew)
             return
-        _WARMED[key] = self.predict  # held: its id is not reused while the key is kept
+        # the tracking model by a weak reference: a campaign's process keeps no design alive
+        _WARMED[key] = None if self.predict is None else weakref.ref(self.predict)
         while len(_WARMED) > WARMED_KEPT:
             _WARMED.popitem(last=False)
         if self.predict is not None:

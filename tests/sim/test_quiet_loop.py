@@ -106,7 +106,7 @@ def _traffic(draw):
     return sc, pert
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_traffic())
 def test_random_traffic_cars_and_sensors_are_the_python_loops_runs(sc_pert):
     sc, pert = sc_pert

@@ -335,10 +335,11 @@ class QuietLoop:
         self.pa = pa
         self.st = np.zeros(S_N)
         self.steps = 0  # control steps run compiled
+        self.t_detect = min((tr.detected_at for tr in sup.tracks), default=math.inf)
 
-    def _ready(self, dt_control: float) -> bool:
+    def _ready(self, t: float, dt_control: float) -> bool:
         """Whether the supervisor, the run end and the plant are in a state a quiet stretch
-        can start from."""
+        can start from at t."""
         sup, rp = self.sup, self.sup.replanner
         if sup._pending or sup.lost_control_at is not None:
             return False
@@ -346,7 +347,9 @@ class QuietLoop:
             return False
         if sup.braking:
             return True
-        return sup.active is None or isinstance(rp.active, Avoid)
+        if sup.active is None:  # nothing executed: quiet only until the first detection
+            return t < self.t_detect - 1e-9
+        return isinstance(rp.active, Avoid)
 
     def __call__(self, k: int, n: int, dt_control: float, path, i_seg: int, L,
                  stop_at_standstill: bool, noise: np.ndarray,
@@ -354,7 +357,7 @@ class QuietLoop:
         """Run the quiet steps from k (``noise``: the run's (n + 1, 3) sensor noise, ``bias``
         its yaw-rate bias): (the step the Python loop goes on at, the projection hint on
         ``path``, the last steering command; NaN if no step was run)."""
-        if not self._ready(dt_control):
+        if not self._ready(k * dt_control, dt_control):
             return k, i_seg, math.nan
         sup, ctrl, pl, end, pa, st = self.sup, self.ctrl, self.plant, self.end, self.pa, self.st
         rp = sup.replanner

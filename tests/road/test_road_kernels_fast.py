@@ -70,3 +70,29 @@ def test_curvature_integration_is_gauss_legendre_of_the_exact_heading(kappas, le
     yr = -2.0 + np.concatenate(([0.0], np.cumsum((np.sin(ph) * S._GL_W).sum(axis=1) * h)))
     np.testing.assert_allclose(x, xr[idx], rtol=0.0, atol=1e-12)
     np.testing.assert_allclose(y, yr[idx], rtol=0.0, atol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(3, 200), st.integers(0, 2**31 - 1), st.sampled_from([0.1, 0.5]))
+def test_a_splines_compiled_resampling_is_the_numpy_one(n, seed, ds):
+    """``from_waypoints``' arc-length resampling with its spline's derivative compiled is the
+    vectorised numpy one through scipy (to 1e-12 m and rad: the same arithmetic)."""
+    from scipy.interpolate import CubicSpline
+
+    from swerve.road.sampling import resample_parametric
+
+    rng = np.random.default_rng(seed)
+    u = np.concatenate(([0.0], np.cumsum(rng.uniform(0.2, 3.0, n - 1))))
+    cs = CubicSpline(u, np.column_stack((np.cumsum(rng.uniform(0.5, 2.0, n)),
+                                         np.cumsum(rng.normal(0.0, 0.3, n)))), axis=0)
+    d1, d2 = cs.derivative(1), cs.derivative(2)
+
+    def fn(uq):
+        p, v, a = cs(uq), d1(uq), d2(uq)
+        return p[..., 0], p[..., 1], v[..., 0], v[..., 1], a[..., 0], a[..., 1]
+
+    ref = resample_parametric(fn, u, ds, du_max=ds)
+    new = resample_parametric(fn, u, ds, du_max=ds, derivative=(d1.c, d1.x))
+    for a, b in zip(ref, new, strict=True):
+        assert a.shape == b.shape
+        np.testing.assert_allclose(b, a, rtol=0.0, atol=1e-12)

@@ -195,7 +195,7 @@ class ReferencePath:
             p, v, a = cs(uq), d1(uq), d2(uq)
             return p[..., 0], p[..., 1], v[..., 0], v[..., 1], a[..., 0], a[..., 1]
 
-        return cls(*resample_parametric(fn, u, ds, du_max=ds))
+        return cls(*resample_parametric(fn, u, ds, du_max=ds, derivative=(d1.c, d1.x)))
 
     @classmethod
     def straight(cls, length: float, x0: float = 0.0, y0: float = 0.0, psi0: float = 0.0,

@@ -94,6 +94,48 @@ def integrate_curvature(s_knots: np.ndarray, kappa_knots: np.ndarray, x0: float,
     return s, xb[idx], yb[idx], psi, kappa
 
 
+@njit(cache=True, inline="always")
+def _pp(c, x, xv, col):
+    """scipy's ``PPoly`` at ``xv`` (column ``col``): its interval (extrapolating with the end
+    ones) and its power sum, in its order of arithmetic."""
+    k, m = c.shape[0], c.shape[1]
+    i = np.searchsorted(x, xv, side="right") - 1
+    i = min(max(i, 0), m - 1)
+    d = xv - x[i]
+    res = 0.0
+    z = 1.0
+    for kp in range(k):
+        res = res + c[k - kp - 1, i, col] * z
+        if kp < k - 1:
+            z *= d
+    return res
+
+
+@njit(cache=True)
+def _gl_speed(c, x, a, h):
+    """sum_q w_q |r'(a + h x_q)| h on each interval (8-point Gauss-Legendre, numpy's pairwise
+    order) of the curve whose derivative is the 2-column PPoly (c, x): :func:`_speed` and its
+    weighting, compiled."""
+    n = a.shape[0]
+    out = np.empty(n)
+    w = np.empty(8)
+    for r in range(n):
+        for q in range(8):
+            u = a[r] + h[r] * _GL_X[q]
+            w[q] = math.hypot(_pp(c, x, u, 0), _pp(c, x, u, 1)) * _GL_W[q]
+        out[r] = (((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))) * h[r]
+    return out
+
+
+@njit(cache=True)
+def _pp_speed(c, x, u):
+    """|r'(u)| of the curve whose derivative is the 2-column PPoly (c, x)."""
+    out = np.empty(u.shape[0])
+    for r in range(u.shape[0]):
+        out[r] = math.hypot(_pp(c, x, u[r], 0), _pp(c, x, u[r], 1))
+    return out
+
+
 def _speed(fn: CurveFn, u: np.ndarray) -> np.ndarray:
     """|dr/du| at ``u``."""
     _, _, dx, dy, _, _ = fn(u)
@@ -101,12 +143,29 @@ def _speed(fn: CurveFn, u: np.ndarray) -> np.ndarray:
 
 
 def resample_parametric(fn: CurveFn, u_breaks: np.ndarray, ds: float,
-                        du_max: float) -> Arrays:
+                        du_max: float, derivative=None) -> Arrays:
     """Resample a smooth plane curve r(u) uniformly in arc length (Gauss arc length + Newton).
 
     ``u_breaks`` are parameter values where r may be less smooth (spline knots); each interval
-    between them is split into pieces no longer than ``du_max`` in ``u``.
+    between them is split into pieces no longer than ``du_max`` in ``u``. ``derivative``: r'
+    as a 2-column scipy ``PPoly``'s ``(c, x)`` (a spline's), evaluated compiled (the same
+    numbers as ``fn``'s), or None.
     """
+    if derivative is None:
+        def gl(a, h):
+            return (_speed(fn, a[:, None] + h[:, None] * _GL_X[None, :]) * _GL_W).sum(
+                axis=1) * h
+
+        def speed(u):
+            return _speed(fn, u)
+    else:
+        c1, x1 = (np.ascontiguousarray(z, dtype=np.float64) for z in derivative)
+
+        def gl(a, h):
+            return _gl_speed(c1, x1, a, h)
+
+        def speed(u):
+            return _pp_speed(c1, x1, u)
     # each interval [a, b) in n equal pieces, a + k (b - a) / n (np.linspace's values)
     a, b = u_breaks[:-1], u_breaks[1:]
     n = np.maximum(1, np.ceil((b - a) / du_max)).astype(np.int64)
@@ -114,8 +173,7 @@ def resample_parametric(fn: CurveFn, u_breaks: np.ndarray, ds: float,
     k = np.arange(piece.shape[0]) - np.repeat(np.cumsum(n) - n, n)
     u = np.concatenate([k * ((b - a) / n)[piece] + a[piece], u_breaks[-1:]])
     h = np.diff(u)
-    sp = _speed(fn, u[:-1, None] + h[:, None] * _GL_X[None, :])
-    seg = (sp * _GL_W).sum(axis=1) * h
+    seg = gl(u[:-1], h)
     S = np.concatenate(([0.0], np.cumsum(seg)))
     s = uniform_grid(0.0, S[-1], ds)
     s[-1] = S[-1]
@@ -123,9 +181,8 @@ def resample_parametric(fn: CurveFn, u_breaks: np.ndarray, ds: float,
     uq = u[j] + (s - S[j]) / np.where(seg[j] > 0, seg[j], 1.0) * h[j]
     for _ in range(6):  # Newton on S(u) = s; quadratic convergence, 3 steps reach 1e-15
         span = uq - u[j]
-        sp_n = _speed(fn, u[j, None] + span[:, None] * _GL_X[None, :])
-        F = S[j] + (sp_n * _GL_W).sum(axis=1) * span - s
-        uq = uq - F / _speed(fn, uq)
+        F = S[j] + gl(u[j], span) - s
+        uq = uq - F / speed(uq)
         if np.max(np.abs(F)) < 1e-13 * max(1.0, S[-1]):
             break
     uq[0], uq[-1] = u[0], u[-1]

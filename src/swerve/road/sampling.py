@@ -95,20 +95,22 @@ def integrate_curvature(s_knots: np.ndarray, kappa_knots: np.ndarray, x0: float,
 
 
 @njit(cache=True, inline="always")
-def _pp(c, x, xv, col):
-    """scipy's ``PPoly`` at ``xv`` (column ``col``): its interval (extrapolating with the end
-    ones) and its power sum, in its order of arithmetic."""
+def _pp2(c, x, xv):
+    """A 2-column scipy ``PPoly`` at ``xv``: its interval (extrapolating with the end ones)
+    and its power sum, in its order of arithmetic."""
     k, m = c.shape[0], c.shape[1]
     i = np.searchsorted(x, xv, side="right") - 1
     i = min(max(i, 0), m - 1)
     d = xv - x[i]
-    res = 0.0
+    r0 = 0.0
+    r1 = 0.0
     z = 1.0
     for kp in range(k):
-        res = res + c[k - kp - 1, i, col] * z
+        r0 = r0 + c[k - kp - 1, i, 0] * z
+        r1 = r1 + c[k - kp - 1, i, 1] * z
         if kp < k - 1:
             z *= d
-    return res
+    return r0, r1
 
 
 @njit(cache=True)
@@ -121,8 +123,8 @@ def _gl_speed(c, x, a, h):
     w = np.empty(8)
     for r in range(n):
         for q in range(8):
-            u = a[r] + h[r] * _GL_X[q]
-            w[q] = math.hypot(_pp(c, x, u, 0), _pp(c, x, u, 1)) * _GL_W[q]
+            d0, d1 = _pp2(c, x, a[r] + h[r] * _GL_X[q])
+            w[q] = math.hypot(d0, d1) * _GL_W[q]
         out[r] = (((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))) * h[r]
     return out
 
@@ -132,7 +134,8 @@ def _pp_speed(c, x, u):
     """|r'(u)| of the curve whose derivative is the 2-column PPoly (c, x)."""
     out = np.empty(u.shape[0])
     for r in range(u.shape[0]):
-        out[r] = math.hypot(_pp(c, x, u[r], 0), _pp(c, x, u[r], 1))
+        d0, d1 = _pp2(c, x, u[r])
+        out[r] = math.hypot(d0, d1)
     return out
 
 

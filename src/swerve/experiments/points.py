@@ -218,7 +218,10 @@ def design_for(source: str, key: tuple, *, plant: str | None = None,
     a campaign, so a worker's chunks find them made."""
     design = _cpc_design(source, key)
     if plant is not None:
-        _derived(source, design, plant, controller, keep_min_period)
+        try:
+            _derived(source, design, plant, controller, keep_min_period)
+        except Exception:  # noqa: BLE001  (made ahead only: a point's own run makes them
+            pass  # again and reports a failure as its row, as it always did)
     return design
 
 

@@ -84,8 +84,9 @@ class Flicker:
     quiet stretches do not look: :mod:`swerve.sim.quiet`)."""
 
     def __init__(self, p: float, sd: float, seed: int) -> None:
-        self.p, self.sd, self.seed = float(p), float(sd), int(seed) + 7919  # apart from the
-        # sensor's stream
+        self.p, self.sd = float(p), float(sd)
+        self.seed = (int(seed) + 7919) & 0xFFFF_FFFF_FFFF_FFFF  # apart from the sensor's
+        # stream; a seed word (non-negative)
 
     def __call__(self, reports: list[Obstacle], t: float) -> list[Obstacle]:
         out = []

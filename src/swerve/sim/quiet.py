@@ -26,10 +26,11 @@ import math
 import numpy as np
 from numba import njit
 
-from swerve.control.baselines._common import V_FLOOR, preview_dot
+from swerve.control.baselines._common import V_FLOOR, limit, preview_dot
 from swerve.control.lqr import V_TOL, ScheduledLQRPreview
 from swerve.planning import Avoid
 from swerve.planning.obstacles import STOPPED_MPS, YAW_MIN_SPEED
+from swerve.planning.obstacles import _box as _box_py
 from swerve.road.kernels import project_index
 from swerve.sim.run_end import PASS_SETTLE_S, STANDSTILL_MPS, RunEnd
 from swerve.sim.simulate import _C_DC, _C_KR, _C_RR, _sense_log
@@ -54,10 +55,10 @@ NEAR = 1e-9
 T_DET, T_APP, T_VAN, T_LEN, T_WID, T_HEAD, T_REM, T_RVX, T_RVY, T_G0, T_G1, T_N = range(12)
 
 
-@njit(cache=True)
-def _box_len(length, width, yaw):
-    """:func:`swerve.planning.obstacles._box`'s length."""
-    return length * abs(math.cos(yaw)) + width * abs(math.sin(yaw))
+_box = njit(cache=True, inline="always")(_box_py)
+""":func:`swerve.planning.obstacles._box`, compiled."""
+_limit = njit(cache=True, inline="always")(limit)
+""":func:`swerve.control.baselines._common.limit`, compiled."""
 
 
 @njit(cache=True)
@@ -108,7 +109,7 @@ def _quiet_report(t, s_front, v_ego, length_e, tk, G, pa):
         s_c, _, vx, vy = _state(G, int(tk[i, T_G0]), int(tk[i, T_G1]), t)
         if abs(vx) < STOPPED_MPS:
             vx = 0.0
-        L = _box_len(tk[i, T_LEN], tk[i, T_WID], _yaw(vx, vy, tk[i, T_HEAD]))
+        L = _box(tk[i, T_LEN], tk[i, T_WID], _yaw(vx, vy, tk[i, T_HEAD]))[0]
         gap = s_c - 0.5 * L - s_front
         if gap + L < -length_e and vx <= v_ego:
             continue  # behind and not closing: not reported
@@ -117,22 +118,6 @@ def _quiet_report(t, s_front, v_ego, length_e, tk, G, pa):
         if math.hypot(vx - tk[i, T_RVX], vy - tk[i, T_RVY]) > pa[P_DVTHR] - NEAR:
             return False
     return True
-
-
-@njit(cache=True)
-def _limit(d, prev, max_steer, max_step):
-    """:func:`swerve.control.baselines._common.limit`."""
-    lo = prev - max_step
-    hi = prev + max_step
-    if lo < -max_steer:
-        lo = -max_steer
-    if hi > max_steer:
-        hi = max_steer
-    if d > hi:
-        return hi
-    if d < lo:
-        return lo
-    return d
 
 
 @njit(cache=True)
@@ -177,7 +162,7 @@ def _end_reason(t, out, dpsi, st, pa, road, ds, tk, G, cog_now):
         if passing >= 0:
             s_c, _, vx, vy = _state(G, int(tk[passing, T_G0]), int(tk[passing, T_G1]), t)
             yaw = _yaw(vx, vy, tk[passing, T_HEAD])
-            front = s_c + 0.5 * _box_len(tk[passing, T_LEN], tk[passing, T_WID], yaw)
+            front = s_c + 0.5 * _box(tk[passing, T_LEN], tk[passing, T_WID], yaw)[0]
             if st[S_PASSED] != st[S_PASSED] and s_front - pa[P_LEN] - pa[P_SF0] > front:
                 st[S_PASSED] = t
             if st[S_PASSED] == st[S_PASSED] and t >= st[S_PASSED] + PASS_SETTLE_S:

@@ -111,8 +111,14 @@ def test_a_binary_campaign_file_exits_2(tmp_path):
     assert res.exit_code == 2 and "bin.toml" in res.output
 
 
+KILLED = CAMPAIGN.replace("chunk_size = 1", 'plant = "commonroad-mb"\nchunk_size = 1')
+"""The campaign killed half-way: on the MB plant, whose points (about 0.8 s each) leave the
+kill time to land between its chunks (a single-track point takes about 20 ms: all four can
+finish before a kill lands)."""
+
+
 def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_path):
-    camp_file = _write(tmp_path)
+    camp_file = _write(tmp_path, KILLED)
     ref = run_campaign(load_campaign(camp_file), tmp_path / "ref", workers=1)
     assert ref["done"] == ref["points"] == 4
     port = _free_port()
@@ -153,7 +159,7 @@ def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_
         assert _key(rows) == _key(read_rows(tmp_path / "ref"))
         info = json.loads((out / "campaign.json").read_text())
         assert info["scheduler"] == addr and info["swerve_version"]
-        assert (out / "campaign.toml").read_text() == CAMPAIGN
+        assert (out / "campaign.toml").read_text() == KILLED
         assert (out / "campaign.html").stat().st_size > 0
         # gyro bias is a mismatch axis: its guarantees rows and distributions are drawn
         assert [g["value"] for g in info["guarantees"]] == [0.0, 0.01]

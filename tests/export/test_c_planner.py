@@ -52,7 +52,7 @@ STRICT = ("-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototyp
           "-Wdouble-promotion", "-Wcast-qual", "-Wundef", "-Wvla")
 """Warnings beyond the contract's, kept clean too (not -Wfloat-equal: the kernels compare
 floats exactly on purpose, x == x for NaN, w == 0 for a constant row)."""
-LIBM = {"floor", "ceil", "fabs", "sqrt", "sin", "cos", "sincos", "asin", "atan2", "hypot"}
+LIBM = {"floor", "ceil", "fabs", "sqrt", "sin", "cos", "sincos", "asin", "acos", "atan2", "hypot"}
 MEM = {"memcpy", "memset"}
 N_PLANS = 10_000
 UNSET = -7.25e77

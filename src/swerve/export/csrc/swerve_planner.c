@@ -54,6 +54,9 @@
 #define SG(s, k, c) ((s)[(k) * NCOL + (c)])
 #define PV(P, j, i, c) ((P)[((j) * MAXV + (i)) * 6 + (c)])
 #define MT(m, j, c) ((m)[(j) * PMETA + (c)])
+/* the first spare row of a polygon (a swept octagon has at most 10 vertices): build_poly's
+ * arguments for the vertices (poly_edges) */
+#define POLY_ARGS 10
 
 #define SW_PI 3.141592653589793
 #define SW_2PI 6.283185307179586
@@ -74,6 +77,7 @@ enum {
 typedef char sw_prefix_fits_the_stack_reserve[
     (SWERVE_MAX_PREFIX >= 1 && SWERVE_MAX_ROWS <= 64) ? 1 : -1];
 typedef char sw_side_n_matches[(S_PSICAP + 1 == SWERVE_SIDE_N) ? 1 : -1];
+typedef char sw_poly_args_fit[(POLY_ARGS + 2 <= MAXV) ? 1 : -1];
 
 /* ================================================================== helpers */
 
@@ -1026,14 +1030,16 @@ static int swept_octagon(double x0, double x1, double y0, double y1, double g, d
 
 /* build_poly: collision polygon j (eq. 12-14): the obstacle bbox grown by ys (octagon), swept
  * over the window of the grown obstacle against the ego extended by e fore and aft. obs_row =
- * (gap to bbox rear, L_bb, W_bb, y centre, v_x, v_y). */
+ * (gap to bbox rear, L_bb, W_bb, y centre, v_x, v_y). Only the window and the bounding box in
+ * closed form (the octagon's is the box grown by ys; the sweep, when there is one, adds d on
+ * its side): the vertices, the edges' normals and extents on first use (poly_edges), their
+ * arguments kept in the polygon's spare rows (POLY_ARGS). */
 static void build_poly(const double *obs_row, double ys, double v, double L_e, double e,
                        double t_cap, double *P, double *meta, int j)
 {
     double gap = obs_row[0], L = obs_row[1], Wd = obs_row[2], y = obs_row[3];
     double vx = obs_row[4], vy = obs_row[5];
-    double t1, t2, hx[12], hy[12], x0, yc, xmin, xmax, ymin, ymax;
-    int nh, i;
+    double t1, t2, x0, yc, dx, dy, sx, sy;
     window_(gap - ys, L + 2.0 * ys, v, vx, L_e, e, t_cap, &t1, &t2);
     if (t1 != t1) {
         MT(meta, j, 1) = 0.0;
@@ -1041,45 +1047,54 @@ static void build_poly(const double *obs_row, double ys, double v, double L_e, d
     }
     x0 = gap + vx * t1;
     yc = y + vy * t1;
-    nh = swept_octagon(x0, x0 + L, yc - 0.5 * Wd, yc + 0.5 * Wd, ys, vx * (t2 - t1),
-                       vy * (t2 - t1), hx, hy);
-    xmin = SW_INF;
-    xmax = -SW_INF;
-    ymin = SW_INF;
-    ymax = -SW_INF;
-    for (i = 0; i < nh; i++) {
-        PV(P, j, i, 0) = hx[i];
-        PV(P, j, i, 1) = hy[i];
-        xmin = fmin_py(xmin, hx[i]);
-        xmax = fmax_py(xmax, hx[i]);
-        ymin = fmin_py(ymin, hy[i]);
-        ymax = fmax_py(ymax, hy[i]);
+    dx = vx * (t2 - t1);
+    dy = vy * (t2 - t1);
+    PV(P, j, POLY_ARGS, 0) = x0;
+    PV(P, j, POLY_ARGS, 1) = x0 + L;
+    PV(P, j, POLY_ARGS, 2) = yc - 0.5 * Wd;
+    PV(P, j, POLY_ARGS, 3) = yc + 0.5 * Wd;
+    PV(P, j, POLY_ARGS, 4) = dx;
+    PV(P, j, POLY_ARGS, 5) = dy;
+    PV(P, j, POLY_ARGS + 1, 0) = ys;
+    sx = dx;
+    sy = dy;
+    if (!(hypot(dx, dy) > 1e-12)) {
+        sx = 0.0;
+        sy = 0.0;
     }
-    MT(meta, j, 0) = (double)nh;
-    MT(meta, j, 1) = 2.0; /* valid; its edges' normals and extents on first use (poly_edges) */
-    MT(meta, j, 2) = xmin;
-    MT(meta, j, 3) = xmax;
-    MT(meta, j, 4) = ymin;
-    MT(meta, j, 5) = ymax;
+    MT(meta, j, 1) = 3.0; /* valid; its vertices, edges' normals and extents on first use */
+    MT(meta, j, 2) = x0 - ys + fmin_py(sx, 0.0);
+    MT(meta, j, 3) = x0 + L + ys + fmax_py(sx, 0.0);
+    MT(meta, j, 4) = yc - 0.5 * Wd - ys + fmin_py(sy, 0.0);
+    MT(meta, j, 5) = yc + 0.5 * Wd + ys + fmax_py(sy, 0.0);
     MT(meta, j, 6) = t1;
     MT(meta, j, 7) = t2;
 }
 
 /* poly_edges: the rest of build_poly for polygon j (eq. 14), when a footprint test first needs
- * it: each edge's unit outward normal (P columns 2, 3) and the polygon's extent along it (4: max,
- * 5: min of the vertices' projections); meta's valid flag 2 becomes 1 (done). */
+ * it: its vertices (swept_octagon, P columns 0, 1, their count in meta column 0), each edge's
+ * unit outward normal (2, 3) and the polygon's extent along it (4: max, 5: min of the vertices'
+ * projections); meta's valid flag 3 becomes 1 (done). */
 static void poly_edges(double *P, double *meta, int j)
 {
+    double hx[12], hy[12];
     double dx, dy, ln, nx, ny, mx, mn, pr;
     int nh, i, i2, q;
-    if (MT(meta, j, 1) != 2.0) {
+    if (MT(meta, j, 1) != 3.0) {
         return;
     }
-    nh = (int)MT(meta, j, 0);
+    nh = swept_octagon(PV(P, j, POLY_ARGS, 0), PV(P, j, POLY_ARGS, 1), PV(P, j, POLY_ARGS, 2),
+                       PV(P, j, POLY_ARGS, 3), PV(P, j, POLY_ARGS + 1, 0),
+                       PV(P, j, POLY_ARGS, 4), PV(P, j, POLY_ARGS, 5), hx, hy);
+    for (i = 0; i < nh; i++) {
+        PV(P, j, i, 0) = hx[i];
+        PV(P, j, i, 1) = hy[i];
+    }
+    MT(meta, j, 0) = (double)nh;
     for (i = 0; i < nh; i++) {
         i2 = (i + 1) % nh;
-        dx = PV(P, j, i2, 0) - PV(P, j, i, 0);
-        dy = PV(P, j, i2, 1) - PV(P, j, i, 1);
+        dx = hx[i2] - hx[i];
+        dy = hy[i2] - hy[i];
         ln = hypot(dx, dy);
         nx = dy / ln;
         ny = -dx / ln;
@@ -1088,7 +1103,7 @@ static void poly_edges(double *P, double *meta, int j)
         mx = -SW_INF;
         mn = SW_INF;
         for (q = 0; q < nh; q++) {
-            pr = PV(P, j, q, 0) * nx + PV(P, j, q, 1) * ny;
+            pr = hx[q] * nx + hy[q] * ny;
             mx = fmax_py(mx, pr);
             mn = fmin_py(mn, pr);
         }
@@ -2084,6 +2099,35 @@ static double brake_time_to(double v, double vt, double a, double d, double J)
     return d + tr + (v - 0.5 * J * tr * tr - vt) / a;
 }
 
+/* impact_speed: closing speed when the braking ego's lead over vo first reaches gap (t <= ts,
+ * section III's braking), closed form: the relative distance x(t) - vo t rises on [0, ts],
+ * linear over the dead time d, a cubic over the jerk ramp (tau = t - d <= a / J), a quadratic
+ * at full deceleration; the piece holding gap gives v - vo, the cubic's smallest root
+ * (trigonometric form) put into v - J tau^2 / 2, or sqrt(w^2 - 2 a (gap - x_r)) from the
+ * relative speed w and lead x_r at the ramp's end. */
+static double impact_speed(double gap, double v, double vo, double a, double d, double J,
+                           double ts)
+{
+    double dv = v - vo;
+    double tau_b, xb, vb, xr, m, arg, tau, w2;
+    if (ts <= 0.0 || gap <= dv * d) {
+        return dv;
+    }
+    tau_b = fmin_py(a / J, ts - d);
+    brake_state(d + tau_b, v, a, d, J, &xb, &vb);
+    xr = xb - vo * (d + tau_b);
+    if (gap <= xr) {
+        /* J tau^3 / 6 - dv tau + (gap - dv d) = 0: tau^3 + p tau + q = 0, p < 0 <= q */
+        m = 2.0 * sqrt(2.0 * dv / J); /* 2 sqrt(-p / 3) */
+        arg = fmin_py(fmax_py(-3.0 * (gap - dv * d) / (dv * m), -1.0), 1.0); /* 3 q / (p m) */
+        tau = m * cos(acos(arg) / 3.0 - SW_2PI / 3.0);
+        tau = fmin_py(fmax_py(tau, 0.0), tau_b);
+        return dv - 0.5 * J * tau * tau;
+    }
+    w2 = (vb - vo) * (vb - vo) - 2.0 * a * (gap - xr);
+    return sqrt(fmax_py(w2, 0.0));
+}
+
 /* brake_outcome: (relative distance used while slowing to the obstacle's speed, impact closing
  * speed) (section III's braking: the last point to brake). The obstacle stays ahead at constant
  * speed vo; the distance is inf for an oncoming obstacle and when no deceleration is
@@ -2091,8 +2135,7 @@ static double brake_time_to(double v, double vt, double a, double d, double J)
 static void brake_outcome(double gap, double v, double vo, double a, double d, double J,
                           double *drel_o, double *vi_o)
 {
-    double vt, ts, xs, v_, drel, lim, lo, hi, mid, xm, vi;
-    int it;
+    double vt, ts, xs, v_, drel, lim;
     if (a <= 0.0) {
         *drel_o = SW_INF;
         *vi_o = fmax_py(v - vo, 0.0);
@@ -2117,26 +2160,8 @@ static void brake_outcome(double gap, double v, double vo, double a, double d, d
             return;
         }
     }
-    lo = 0.0;
-    hi = ts;
-    for (it = 0; it < 80; it++) {
-        mid = 0.5 * (lo + hi);
-        brake_state(mid, v, a, d, J, &xm, &v_);
-        if (xm - vo * mid < gap) {
-            if (mid == lo) { /* (lo, hi) unchanged: every later step repeats this one */
-                break;
-            }
-            lo = mid;
-        } else {
-            if (mid == hi) {
-                break;
-            }
-            hi = mid;
-        }
-    }
-    brake_state(hi, v, a, d, J, &xm, &vi);
     *drel_o = lim;
-    *vi_o = vi - vo;
+    *vi_o = impact_speed(gap, v, vo, a, d, J, ts);
 }
 
 /* ================================================================== plan.py */

@@ -211,19 +211,21 @@ def build_poly(obs_row, ys, v, L_e, e, t_cap, P, meta, j):
     hy = np.empty(12)
     x0 = gap + vx * t1
     yc = y + vy * t1
-    nh = swept_octagon(x0, x0 + L, yc - 0.5 * Wd, yc + 0.5 * Wd, ys, vx * (t2 - t1),
-                       vy * (t2 - t1), hx, hy)
-    xmin = np.inf
-    xmax = -np.inf
-    ymin = np.inf
-    ymax = -np.inf
+    dx = vx * (t2 - t1)
+    dy = vy * (t2 - t1)
+    nh = swept_octagon(x0, x0 + L, yc - 0.5 * Wd, yc + 0.5 * Wd, ys, dx, dy, hx, hy)
     for i in range(nh):
         P[j, i, 0] = hx[i]
         P[j, i, 1] = hy[i]
-        xmin = min(xmin, hx[i])
-        xmax = max(xmax, hx[i])
-        ymin = min(ymin, hy[i])
-        ymax = max(ymax, hy[i])
+    # the bounding box in closed form (the octagon's is the box grown by ys; the sweep, when
+    # there is one, adds d on its side), so that a polygon's box and window need no vertices
+    if not math.hypot(dx, dy) > 1e-12:
+        dx = 0.0
+        dy = 0.0
+    xmin = x0 - ys + min(dx, 0.0)
+    xmax = x0 + L + ys + max(dx, 0.0)
+    ymin = yc - 0.5 * Wd - ys + min(dy, 0.0)
+    ymax = yc + 0.5 * Wd + ys + max(dy, 0.0)
     for i in range(nh):
         i2 = (i + 1) % nh
         dx = hx[i2] - hx[i]

@@ -12,9 +12,9 @@ def test_scenarios_are_all_threats():
 
 
 def test_bench_plan_keys():
-    r = bench_plan(n=200, seed=2)
-    assert set(r) == {"plans", "median_us", "p99_us", "max_us", "batch_plans_per_s"}
-    assert r["plans"] == 200 and r["batch_plans_per_s"] is None
+    r = bench_plan(n=200, seed=2, passes=2)
+    assert set(r) == {"plans", "median_us", "p99_us", "max_us", "batch_plans_per_s", "passes"}
+    assert r["plans"] == 200 and r["batch_plans_per_s"] is None and r["passes"] == 2
     assert 0 < r["median_us"] <= r["p99_us"] <= r["max_us"]
 
 

@@ -499,10 +499,11 @@ def test_swerve_bench_plan_impl_c_prints_the_same_keys():
 
     from swerve.cli import app
 
-    res = CliRunner().invoke(app, ["bench", "plan", "--impl", "c", "--plans", "100", "--json"])
+    res = CliRunner().invoke(app, ["bench", "plan", "--impl", "c", "--plans", "100", "--passes",
+                                   "2", "--json"])
     assert res.exit_code == 0, res.output
     obj = json.loads(res.stdout.strip().splitlines()[-1])
-    assert set(obj) == {"plans", "median_us", "p99_us", "max_us", "batch_plans_per_s"}
-    assert obj["plans"] == 100
+    assert set(obj) == {"plans", "median_us", "p99_us", "max_us", "batch_plans_per_s", "passes"}
+    assert obj["plans"] == 100 and obj["passes"] == 2
     bad = CliRunner().invoke(app, ["bench", "plan", "--impl", "rust"])
     assert bad.exit_code == 2 and "--impl" in bad.output

@@ -75,39 +75,52 @@ IMPLS = ("python", "c")
 """The planners ``bench_plan`` times: swerve's own (numba kernel and verdict), the exported C."""
 
 
-def bench_plan(n: int = 10000, seed: int = 0, impl: str = "python") -> dict:
-    """Time full plans (Algorithm 1 included, default steps) over n random threat scenarios;
-    ``impl`` "c": the exported C planner (:func:`bench_plan_c`), the same keys."""
+PASSES = 3
+"""Passes over the scenarios: each plan's time is its fastest pass, so that a preemption of the
+(virtual) machine, which is not the planner's time, does not land in its p99 or max."""
+
+
+def bench_plan(n: int = 10000, seed: int = 0, impl: str = "python", passes: int = PASSES) -> dict:
+    """Time full plans (Algorithm 1 included, default steps) over n random threat scenarios,
+    each its fastest of ``passes``; ``impl`` "c": the exported C planner (:func:`bench_plan_c`),
+    the same keys."""
     if impl == "c":
-        return bench_plan_c(n, seed)[0]
+        return bench_plan_c(n, seed, passes=passes)[0]
     if impl != "python":
         raise ValueError(f"impl must be one of {', '.join(IMPLS)}, got {impl!r}")
     scenarios = threat_scenarios(n, seed)
     for sc in scenarios[:50]:  # warm-up (numba's cache loads on first call)
         plan(*sc)
-    times = np.empty(len(scenarios))
+    times = np.full(len(scenarios), np.inf)
     clock = time.perf_counter_ns
     # what a real-time loop does after its set-up: the long-lived objects (here the 10 000
     # scenarios) leave the collector's view, so no full collection lands in a cycle
     gc.collect()
     gc.freeze()
     try:
-        for i, sc in enumerate(scenarios):
-            t = clock()
-            plan(*sc)
-            times[i] = clock() - t
+        for _ in range(passes):
+            for i, sc in enumerate(scenarios):
+                t = clock()
+                plan(*sc)
+                times[i] = min(times[i], clock() - t)
     finally:
         gc.unfreeze()
-    us = times / 1000.0
-    return {"plans": len(scenarios), "median_us": float(np.median(us)),
+    return _timing(times / 1000.0, passes)
+
+
+def _timing(us: np.ndarray, passes: int) -> dict:
+    """:func:`bench_plan`'s keys from each plan's time [us] (its fastest of ``passes``)."""
+    return {"plans": len(us), "median_us": float(np.median(us)),
             "p99_us": float(np.percentile(us, 99)), "max_us": float(us.max()),
-            "batch_plans_per_s": None}
+            "batch_plans_per_s": None, "passes": passes}
 
 
-def bench_plan_c(n: int = 10000, seed: int = 0, planner=None) -> tuple[dict, dict]:
+def bench_plan_c(n: int = 10000, seed: int = 0, planner=None,
+                 passes: int = PASSES) -> tuple[dict, dict]:
     """:func:`bench_plan` on the exported C planner: each ``swerve_plan`` call timed inside C
     (the harness ``swerve_planner_bench.c``, ``clock_gettime``; the planner itself makes no
-    system call) over the same scenarios, after a warm-up pass; (the timing, with
+    system call) over the same scenarios, after a warm-up pass, each plan its fastest of
+    ``passes``; (the timing, with
     :func:`bench_plan`'s keys, and the worst case over the plans of each operation count with
     its bound: ``{name: {"max": ..., "bound": ...}}``, see
     :func:`swerve.export.c_planner.op_bounds`). ``planner``: a CPlanner built with
@@ -126,10 +139,9 @@ def bench_plan_c(n: int = 10000, seed: int = 0, planner=None) -> tuple[dict, dic
     k = min(50, len(scenarios))  # warm-up: the code and the work block in the caches
     planner.time_plans(ego[:k], road[:k], cfg[:k], obs[:k], pre[:k], t0[:k])
     ns, _, counts = planner.time_plans(ego, road, cfg, obs, pre, t0)
-    us = ns / 1000.0
-    res = {"plans": len(scenarios), "median_us": float(np.median(us)),
-           "p99_us": float(np.percentile(us, 99)), "max_us": float(us.max()),
-           "batch_plans_per_s": None}
+    for _ in range(passes - 1):
+        ns = np.minimum(ns, planner.time_plans(ego, road, cfg, obs, pre, t0)[0])
+    res = _timing(ns / 1000.0, passes)
     bounds = [op_bounds(cfg[i], obs[i].shape[0]) for i in range(len(scenarios))]
     ops = {name: {"max": int(counts[:, i].max()),
                   "bound": max(b[name] for b in bounds) if name in bounds[0] else None}

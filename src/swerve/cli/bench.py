@@ -56,6 +56,9 @@ def bench_plan(
     impl: Annotated[str, typer.Option(
         help="The planner: python (swerve's numba kernel and verdict) or c (the exported C "
              "planner, each plan timed inside C).")] = "python",
+    passes: Annotated[int, typer.Option(
+        min=1, help="Passes over the scenarios: each plan's time is its fastest pass (a "
+                    "preemption of the machine is not the planner's time).")] = 3,
 ) -> None:
     """Full plans (detection to chosen manoeuvre, Algorithm 1) over random threat scenarios."""
     from swerve.bench.plan import IMPLS, bench_plan_c
@@ -66,16 +69,17 @@ def bench_plan(
     ops = None
     try:
         if impl == "c":
-            res, ops = bench_plan_c(n=plans, seed=seed)
+            res, ops = bench_plan_c(n=plans, seed=seed, passes=passes)
         else:
-            res = run(n=plans, seed=seed)
+            res = run(n=plans, seed=seed, passes=passes)
     except SwerveError as e:
         _fail(e)
     if json_out:
         _print_json(res)
         return
     err.print(f"{res['plans']} plans ({impl}): median {res['median_us']:.1f} us, p99 "
-              f"{res['p99_us']:.1f} us, max {res['max_us']:.1f} us per plan")
+              f"{res['p99_us']:.1f} us, max {res['max_us']:.1f} us per plan (each its fastest of "
+              f"{res['passes']} passes)")
     if ops is not None:
         err.print("worst case per plan: " + ", ".join(
             f"{o['max']} {name}" + (f" (bound {o['bound']})" if o["bound"] is not None else "")

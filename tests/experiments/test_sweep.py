@@ -243,6 +243,40 @@ def test_commonroad_points_inject_the_obstacle_and_pass_it():
     assert far["min_clearance_m"] < 1.0
 
 
+@pytest.mark.parametrize("speed, gap, mu", [(60.0, 40.0, 0.9), (90.0, 25.0, 0.5)])
+def test_a_commonroad_point_is_swerve_run_until_passed(tmp_path, speed, gap, mu):
+    """What a sweep reports for a CommonRoad point is what the documented ``swerve run``
+    gives: the same run (its road is that of the stretch the point drives, so the run needs
+    the point's end, --until-passed, not the map's)."""
+    (row,) = run_group(ZAM, speed, mu, (gap,))
+    res = CliRunner().invoke(app, [
+        "run", ZAM, "--speed-kmh", f"{speed:g}", "--mu", f"{mu:g}", "--no-file-obstacles",
+        "--obstacle-at-m", f"{gap:g}", "--until-passed", "--out", str(tmp_path), "--json"])
+    assert res.exit_code in (0, 1), res.output
+    summary = json.loads(res.stdout[res.stdout.index("{"):])
+    common = [k for k in ROW_KEYS if k in summary and k != "obstacles_not_passed"]
+    assert len(common) >= 15
+    assert {k: row[k] for k in common} == {k: summary[k] for k in common}
+    assert row["obstacles_not_passed"] == len(summary["obstacles_not_passed"])
+
+
+@pytest.mark.parametrize("args, name", [
+    (["--until-passed"], "--until-passed"),
+    (["--until-passed", "--obstacle-at-m", "30", "--duration-s", "5"], "--until-passed"),
+    (["--mu", "nan"], "--mu"),
+    (["--mu", "0"], "--mu"),
+])
+def test_bad_commonroad_run_options_exit_2_naming_them(args, name):
+    res = CliRunner().invoke(app, ["run", ZAM, *args])
+    assert res.exit_code == 2 and name in res.output, res.output
+
+
+def test_the_commonroad_options_are_refused_for_a_toml_scenario():
+    for args in (["--mu", "0.5"], ["--until-passed"]):
+        res = CliRunner().invoke(app, ["run", "paper-scenario-1", *args])
+        assert res.exit_code == 2 and args[0] in res.output and "CommonRoad" in res.output
+
+
 def test_files_and_figures(small, tmp_path):
     files = write_sweep(small, tmp_path)
     names = sorted(f.name for f in files)

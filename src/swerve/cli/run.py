@@ -40,6 +40,12 @@ def run(
     duration_s: Annotated[float | None, typer.Option(
         help="CommonRoad: simulated time [s] (default: until the ego front bumper reaches the "
              "end of the map or the recording ends, at most 15 s).")] = None,
+    mu: Annotated[float | None, typer.Option(
+        help="CommonRoad: road friction (default: the file's underground's, else 0.9).")] = None,
+    until_passed: Annotated[bool, typer.Option(
+        "--until-passed", help="CommonRoad: end the run 2 s after the ego rear has passed the "
+                               "first injected obstacle (at the initial speed), as a sweep or "
+                               "campaign point does; its road is that stretch's.")] = False,
     trigger: Annotated[str | None, typer.Option(
         help="When to act: detection (plan when a threat is first seen; TOML default) or "
              "last-point (act when the last point to brake or steer is about to pass; "
@@ -69,7 +75,8 @@ def run(
         _fail(SwerveError(f"--planner-impl must be one of {', '.join(PLANNER_IMPLS)}, got "
                           f"{planner_impl!r}"))
     case = _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacle_size,
-                      no_file_obstacles, duration_s, trigger, controller, error_aware)
+                      no_file_obstacles, duration_s, trigger, controller, error_aware, mu,
+                      until_passed)
     name = case.name
     try:
         from swerve.scenarios.names import safe_name
@@ -100,7 +107,8 @@ def run(
 
 
 def _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacle_size,
-               no_file_obstacles, duration_s, trigger, controller, error_aware):
+               no_file_obstacles, duration_s, trigger, controller, error_aware, mu=None,
+               until_passed=False):
     """The case ``swerve run``'s arguments name (exit 2 on invalid input)."""
     from swerve.vehicle import PLANTS
 
@@ -110,11 +118,12 @@ def _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacl
         cr_options = {"--speed-kmh": speed_kmh, "--obstacle-at-m": obstacle_at_m,
                       "--obstacle-lane": obstacle_lane, "--obstacle-size": obstacle_size,
                       "--no-file-obstacles": no_file_obstacles or None,
-                      "--duration-s": duration_s}
+                      "--duration-s": duration_s, "--mu": mu,
+                      "--until-passed": until_passed or None}
         if Path(scenario).suffix.lower() == ".xml":
             case = _commonroad_case(scenario, plant, speed_kmh, obstacle_at_m or [],
                                     obstacle_lane or [], obstacle_size or [],
-                                    no_file_obstacles, duration_s)
+                                    no_file_obstacles, duration_s, mu, until_passed)
         else:
             given = [k for k, v in cr_options.items() if v is not None]
             if given:
@@ -143,7 +152,8 @@ def _with_trigger(case, trigger: str):
 
 
 def _commonroad_case(path: str, plant, speed_kmh, at_m: list[float], lanes: list[str],
-                     sizes: list[str], no_file_obstacles: bool, duration_s):
+                     sizes: list[str], no_file_obstacles: bool, duration_s, mu=None,
+                     until_passed: bool = False):
     """The case of a CommonRoad file with the command line's options (checked, SI)."""
     import math
 
@@ -153,6 +163,13 @@ def _commonroad_case(path: str, plant, speed_kmh, at_m: list[float], lanes: list
         raise SwerveError(f"--speed-kmh must be in (0, 250] km/h, got {speed_kmh!r}")
     if duration_s is not None and not (math.isfinite(duration_s) and 0.0 < duration_s <= 600.0):
         raise SwerveError(f"--duration-s must be in (0, 600] s, got {duration_s!r}")
+    if mu is not None and not (math.isfinite(mu) and 0.0 < mu <= 1.5):
+        raise SwerveError(f"--mu must be a road friction in (0, 1.5], got {mu!r}")
+    if until_passed and duration_s is not None:
+        raise SwerveError("--until-passed: the run's end is its own; give it or --duration-s, "
+                          "not both")
+    if until_passed and not at_m:
+        raise SwerveError("--until-passed: needs --obstacle-at-m (the obstacle to pass)")
     for x in at_m:
         if not (math.isfinite(x) and x >= 0.0):
             raise SwerveError(f"--obstacle-at-m must be a finite gap >= 0 m, got {x!r}")
@@ -173,9 +190,13 @@ def _commonroad_case(path: str, plant, speed_kmh, at_m: list[float], lanes: list
         lane = lanes[i if len(lanes) > 1 else 0] if lanes else "ego"
         length, width = dims[i if len(dims) > 1 else 0] if dims else (4.5, 1.8)
         obstacles.append(InjectedObstacle(x, lane, length, width))
-    return load_commonroad(path, speed_kmh=speed_kmh, obstacles=obstacles,
-                           file_obstacles=not no_file_obstacles, duration_s=duration_s,
-                           plant=plant)
+    options = dict(speed_kmh=speed_kmh, obstacles=obstacles, friction=mu,
+                   file_obstacles=not no_file_obstacles, plant=plant)
+    if until_passed:
+        from swerve.experiments.points import passing_case
+
+        return passing_case(path, **options)
+    return load_commonroad(path, duration_s=duration_s, **options)
 
 
 def _size(text: str) -> tuple[float, float]:

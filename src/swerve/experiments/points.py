@@ -7,11 +7,12 @@ How a point is made from the scenario:
   and key stays, but ``[planner] min_period_s``: a point's T_min is its own design's (its
   speed and friction), unless ``keep_min_period``.
 - CommonRoad XML: the file's own obstacles are left out and a static 4.5 m x 1.8 m box is
-  injected in the ego lane at the gap, at the given speed and friction (as ``swerve run
-  FILE.xml --speed-kmh V --no-file-obstacles --obstacle-at-m X``); beyond the mapped road the
-  road keeps its last cross-section (the importer's rule). A point the planner cannot
-  represent (an intersection or a bend on the stretch it drives) is ``refused``, with the
-  importer's reason.
+  injected in the ego lane at the gap, at the given speed and friction: the run of ``swerve run
+  FILE.xml --speed-kmh V --mu MU --no-file-obstacles --obstacle-at-m X --until-passed``
+  (:func:`passing_case`: the road limits are those of the stretch it drives); beyond the
+  mapped road the road keeps its last cross-section (the importer's rule). A point the
+  planner cannot represent (an intersection or a bend on the stretch it drives) is
+  ``refused``, with the importer's reason.
 - Either way the run ends ``PASS_SETTLE_S`` (2 s) after the ego rear has passed the (first)
   obstacle's front (``ended_by = passed``), at the latest when it would have at the initial
   speeds plus ``SETTLE_S`` (at least the TOML's own duration): a run that ended before the
@@ -105,7 +106,7 @@ def default_mu(source: str) -> float:
     return load(source).road.friction
 
 
-def _duration(gap_m: float, obstacle_length_m: float, obstacle_speed_mps: float, v: float,
+def run_duration(gap_m: float, obstacle_length_m: float, obstacle_speed_mps: float, v: float,
               ego_length_m: float, at_least: float = 0.0) -> float:
     """Until the ego rear has passed the obstacle's front (at the initial speeds), then
     SETTLE_S; at least ``at_least``, at most 600 s. An obstacle the ego car does not close on
@@ -115,6 +116,28 @@ def _duration(gap_m: float, obstacle_length_m: float, obstacle_speed_mps: float,
         return at_least or 6.0
     t_pass = (gap_m + obstacle_length_m + ego_length_m) / closing
     return min(max(at_least, t_pass + SETTLE_S), 600.0)
+
+
+def passing_case(source: str, obstacles, *, speed_kmh: float | None = None,
+                 vehicle: str = XML_VEHICLE, **options):
+    """The case of a CommonRoad file with injected ``obstacles`` that ends ``SETTLE_S`` after
+    the ego rear has passed the first of them (at the initial speed, :func:`run_duration`), on
+    that duration's stretch of road: a sweep point's run, and ``swerve run --until-passed``'s
+    (``options``: :func:`swerve.scenarios.commonroad_import.case_from_commonroad`'s)."""
+    from swerve.scenarios.commonroad_import import load_commonroad
+    from swerve.vehicle.params import get_preset
+
+    if speed_kmh is None:  # the planning problem's speed, from the shortest stretch
+        speed_kmh = load_commonroad(source, obstacles=obstacles, vehicle=vehicle,
+                                    duration_s=0.1, **options).scenario.ego.speed_kmh
+    first = obstacles[0]
+    duration = run_duration(first.at_m, first.length_m, 0.0, kmh_to_mps(speed_kmh),
+                            get_preset(vehicle).length)
+    case = load_commonroad(source, speed_kmh=speed_kmh, obstacles=obstacles, vehicle=vehicle,
+                           duration_s=duration, **options)
+    first_id = next(o["track"] for o in case.summary_extra["commonroad"]["obstacles"]
+                    if o["kind"] == "injected")
+    return dataclasses.replace(case, stop_when_passed=first_id)
 
 
 def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
@@ -127,16 +150,10 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
     if _is_xml(source):
         from pathlib import Path
 
-        from swerve.scenarios.commonroad_import import InjectedObstacle, load_commonroad
-        from swerve.vehicle.params import get_preset
+        from swerve.scenarios.commonroad_import import InjectedObstacle
 
-        ob = InjectedObstacle(gap_m)
-        length = get_preset(XML_VEHICLE).length
-        case = load_commonroad(source, speed_kmh=speed_kmh, friction=mu, obstacles=(ob,),
-                               file_obstacles=False, vehicle=XML_VEHICLE,
-                               name=Path(source).stem + point,
-                               duration_s=_duration(gap_m, ob.length_m, 0.0, v, length))
-        return dataclasses.replace(case, stop_when_passed=case.tracks[-1].id)
+        return passing_case(source, (InjectedObstacle(gap_m),), speed_kmh=speed_kmh,
+                            friction=mu, file_obstacles=False, name=Path(source).stem + point)
     from swerve.experiments.run import case_from_scenario
     from swerve.scenarios.schema import Scenario
 
@@ -150,7 +167,7 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
     first = d["obstacle"][0]
     first["x_m"] = gap_m
     v_obs = kmh_to_mps(first["speed_kmh"])
-    d["scenario"]["duration_s"] = _duration(gap_m, first["length_m"], v_obs,
+    d["scenario"]["duration_s"] = run_duration(gap_m, first["length_m"], v_obs,
                                             v, sc.vehicle.params().length,
                                             at_least=d["scenario"]["duration_s"])
     d["scenario"]["name"] = name
@@ -351,5 +368,6 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
 
 
 __all__ = ["MAX_VALUES", "OUTCOMES", "ROW_KEYS", "SETTLE_S", "XML_VEHICLE", "check_source",
-           "default_mu", "design_for", "parse_values", "point_case", "run_point",
+           "default_mu", "design_for", "parse_values", "passing_case", "point_case", "run_duration",
+           "run_point",
            "scenario_tables"]

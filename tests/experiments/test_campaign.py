@@ -60,6 +60,29 @@ def test_points_are_the_axes_product_and_keys_are_stable(tmp_path):
     assert point_key({"gyro_bias_radps": 0.0, "gap_m": 30.0}) == point_key(pts[0])
 
 
+def test_the_tracker_and_t_min_of_every_point_are_campaign_keys(tmp_path):
+    """``[campaign] controller`` and ``keep_min_period`` are the point's, as ``swerve sweep
+    --controller --keep-min-period`` gives them; campaign.json names them."""
+    from swerve.experiments.points import run_point
+
+    text = CAMPAIGN.replace("chunk_size = 1", 'controller = "cpc"\nkeep_min_period = true')
+    text = text.replace("gap_m = [30, 50]", "gap_m = [30]").replace(", 0.01]", "]")
+    camp = load_campaign(_write(tmp_path, text))
+    assert camp.controller == "cpc" and camp.keep_min_period is True
+    res = run_campaign(camp, tmp_path / "out", workers=1)
+    assert res["done"] == 1
+    (row,) = read_rows(tmp_path / "out")
+    want = run_point("paper-scenario-1", {"gap_m": 30.0, "gyro_bias_radps": 0.0}, None, None,
+                     False, keep_min_period=True, controller="cpc")
+    default = run_point("paper-scenario-1", {"gap_m": 30.0, "gyro_bias_radps": 0.0}, None,
+                        None, False)
+    keys = ("outcome", "max_tracking_error_m", "min_clearance_m", "T_min_s")
+    assert {k: row[k] for k in keys} == {k: want[k] for k in keys}
+    assert row["max_tracking_error_m"] != default["max_tracking_error_m"]  # not the default
+    info = json.loads((tmp_path / "out" / "campaign.json").read_text())
+    assert info["controller"] == "cpc" and info["keep_min_period"] is True
+
+
 @pytest.mark.parametrize("design_axis", ["mu", "design_mu"])
 def test_design_groups_stream_every_point_once_one_design_each(design_axis):
     import numpy as np
@@ -96,6 +119,9 @@ def test_design_groups_stream_every_point_once_one_design_each(design_axis):
     ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nplant = ['bicycle']\n", "axes.plant"),
     ("[campaign]\nscenario='paper-scenario-1'\n[axes]\nseed = [0.5]\n", "axes.seed"),
     ("[campaign]\n[axes]\n", "scenario"),
+    ("[campaign]\nscenario='paper-scenario-1'\ncontroller='mpc'\n", "campaign.controller"),
+    ("[campaign]\nscenario='paper-scenario-1'\nkeep_min_period='yes'\n",
+     "campaign.keep_min_period"),
 ])
 def test_bad_campaign_files_exit_2_naming_the_key(tmp_path, text, key):
     res = CliRunner().invoke(app, ["campaign", str(_write(tmp_path, text))])

@@ -7,6 +7,8 @@ run judged like ``swerve run`` (without the drivability checker unless ``oracles
     [campaign]
     scenario = "paper-scenario-1"
     plant = "single-track"            # default: the scenario's
+    controller = "cpc"                # the tracker of every point (default: the scenario's)
+    keep_min_period = false           # true: a TOML scenario's min_period_s at every point
     [axes]                            # an axis left out keeps the scenario's value
     speed_kmh = "50:130:20"
     gap_m = [20, 40, 60]
@@ -92,7 +94,8 @@ AXES = ("scenario", "speed_kmh", "gap_m", "overlap", "mu", "design_mu",
 """Campaign axes, in the order points are enumerated."""
 TOML_ONLY = ("overlap", "obstacle_lateral_speed_mps", "detection_delay_s")
 """Axes that change a TOML scenario's first obstacle (a CommonRoad point injects its own)."""
-CAMPAIGN_KEYS = ("scenario", "plant", "name", "chunk_size", "planner_impl")
+CAMPAIGN_KEYS = ("scenario", "plant", "name", "chunk_size", "planner_impl", "controller",
+                 "keep_min_period")
 DEFAULT_CHUNK = 8
 MAX_POINTS = 10_000_000
 
@@ -187,6 +190,16 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
     if impl not in PLANNER_IMPLS:
         raise ScenarioError(f"{p}: campaign.planner_impl must be one of "
                             f"{', '.join(PLANNER_IMPLS)}, got {impl!r}")
+    from swerve.control.trackers import TRACKERS
+
+    controller = c.get("controller")
+    if controller is not None and controller not in TRACKERS:
+        raise ScenarioError(f"{p}: campaign.controller must be one of {', '.join(TRACKERS)}, "
+                            f"got {controller!r}")
+    keep = c.get("keep_min_period", False)
+    if not isinstance(keep, bool):
+        raise ScenarioError(f"{p}: campaign.keep_min_period must be true or false, got "
+                            f"{keep!r}")
     axes = {}
     for k in axes_in:
         if k not in AXES:
@@ -201,7 +214,7 @@ def load_campaign(path: str | os.PathLike) -> Campaign:
                                 f"CommonRoad point injects a static one")
     camp = Campaign(scenario=source, plant=plant, axes=axes, chunk_size=chunk,
                     name=str(c.get("name") or p.stem), text=text, planner_impl=impl,
-                    sources=sources)
+                    sources=sources, keep_min_period=keep, controller=controller)
     if camp.n_points > MAX_POINTS:
         raise ScenarioError(f"{p}: {camp.n_points} points, more than {MAX_POINTS}")
     return camp
@@ -580,7 +593,8 @@ def _write_summary(camp: Campaign, out: Path, res: dict, stats, workers, schedul
     )
 
     info = {**res, "scenario": camp.scenario, "plant": camp.plant, "name": camp.name,
-            "planner_impl": camp.planner_impl,
+            "planner_impl": camp.planner_impl, "controller": camp.controller,
+            "keep_min_period": camp.keep_min_period,
             "guarantees": stats.guarantees(),
             "axes": {k: list(v) for k, v in camp.axes.items()}, "chunk_size": camp.chunk_size,
             "workers": workers, "scheduler": scheduler, "swerve_version": __version__,

@@ -28,9 +28,10 @@ browser:
 	else echo "chromium missing and not root: the browser test will be skipped"; fi
 
 # the suite runs on every core (pytest-xdist), its workers sharing the designs they make
-# (tests/conftest.py): 3.3 min on 2 cores (measured at the design-cache commit)
-# (numba compiles its kernels once)
+# (tests/conftest.py); numba's kernels are compiled once first, by two processes between them
+# (tests/compile_kernels.py), not by every worker at the same time
 test: venv lint browser
+	$(PY) tests/compile_kernels.py
 	$(VENV)/bin/pytest -q -n auto
 
 demo: venv

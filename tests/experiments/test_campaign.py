@@ -137,16 +137,16 @@ def test_a_binary_campaign_file_exits_2(tmp_path):
     assert res.exit_code == 2 and "bin.toml" in res.output
 
 
-KILLED = CAMPAIGN.replace("chunk_size = 1", 'plant = "commonroad-mb"\nchunk_size = 1')
-"""The campaign killed half-way: on the MB plant, whose points (about 0.8 s each) leave the
-kill time to land between its chunks (a single-track point takes about 20 ms: all four can
-finish before a kill lands)."""
+KILLED = CAMPAIGN.replace("gap_m = [30, 50]", 'gap_m = "20:49:1"')
+"""The campaign killed part-way: 60 points of about 20-30 ms each, one a chunk, so that the kill
+(once two chunks are written) lands with most of them still to run."""
+N_KILLED = 60
 
 
 def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_path):
     camp_file = _write(tmp_path, KILLED)
     ref = run_campaign(load_campaign(camp_file), tmp_path / "ref", workers=1)
-    assert ref["done"] == ref["points"] == 4
+    assert ref["done"] == ref["points"] == N_KILLED
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     env = dict(os.environ, PYTHONWARNINGS="ignore")
@@ -174,14 +174,14 @@ def test_killed_on_a_real_cluster_resumed_equals_an_uninterrupted_local_run(tmp_
         os.killpg(run.pid, signal.SIGKILL)
         run.wait()
         partial = read_rows(out)
-        assert 2 <= len(partial) < 4
+        assert 2 <= len(partial) < N_KILLED
         res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=180)
         assert res.returncode == 0, res.stderr
         summary = json.loads(res.stdout)
-        assert summary["points"] == summary["done"] == 4
-        assert sum(summary["counts"].values()) == 4
+        assert summary["points"] == summary["done"] == N_KILLED
+        assert sum(summary["counts"].values()) == N_KILLED
         rows = read_rows(out)
-        assert len(rows) == 4  # nothing run twice
+        assert len(rows) == N_KILLED  # nothing run twice
         assert _key(rows) == _key(read_rows(tmp_path / "ref"))
         info = json.loads((out / "campaign.json").read_text())
         assert info["scheduler"] == addr and info["swerve_version"]

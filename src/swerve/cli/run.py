@@ -16,6 +16,18 @@ FAILED = ("collision", "lost_control", "plant_error")
 control or on the road, or the plant gave up."""
 
 
+MuOption = Annotated[float | None, typer.Option(
+    help="CommonRoad: road friction (default: the file's underground's, else 0.9).")]
+UntilPassedOption = Annotated[bool, typer.Option(
+    "--until-passed", help="CommonRoad: end the run 2 s after the ego rear has passed the first "
+                           "injected obstacle (at the initial speed), as a sweep or campaign "
+                           "point does; its road is that stretch's.")]
+ControllerOption = Annotated[str | None, typer.Option(
+    help="Tracker: lqr-preview (the speed-scheduled LQ preview law with a 30 ms dead-time "
+         "allowance, the default), cpc (the paper's CPC) or cpc-ff (the CPC around a "
+         "model-inversion feedforward); default: the scenario's [controller] name.")]
+
+
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="A scenario TOML file, a built-in name or a "
@@ -40,20 +52,13 @@ def run(
     duration_s: Annotated[float | None, typer.Option(
         help="CommonRoad: simulated time [s] (default: until the ego front bumper reaches the "
              "end of the map or the recording ends, at most 15 s).")] = None,
-    mu: Annotated[float | None, typer.Option(
-        help="CommonRoad: road friction (default: the file's underground's, else 0.9).")] = None,
-    until_passed: Annotated[bool, typer.Option(
-        "--until-passed", help="CommonRoad: end the run 2 s after the ego rear has passed the "
-                               "first injected obstacle (at the initial speed), as a sweep or "
-                               "campaign point does; its road is that stretch's.")] = False,
+    mu: MuOption = None,
+    until_passed: UntilPassedOption = False,
     trigger: Annotated[str | None, typer.Option(
         help="When to act: detection (plan when a threat is first seen; TOML default) or "
              "last-point (act when the last point to brake or steer is about to pass; "
              "CommonRoad default).")] = None,
-    controller: Annotated[str | None, typer.Option(
-        help="Tracker: lqr-preview (the speed-scheduled LQ preview law with a 30 ms dead-time "
-             "allowance, the default), cpc (the paper's CPC) or cpc-ff (the CPC around a "
-             "model-inversion feedforward); default: the scenario's [controller] name.")] = None,
+    controller: ControllerOption = None,
     error_aware: Annotated[bool | None, typer.Option(
         "--error-aware/--no-error-aware",
         help="Widen y_safe and the road-edge margin by the tracker's predicted tracking error "

@@ -28,3 +28,10 @@ def footprint_to_cog(x, y, cog_to_centre: float) -> tuple[np.ndarray, np.ndarray
     dx, dy = np.gradient(x), np.gradient(y)
     psi = np.arctan2(dy, dx)
     return x - cog_to_centre * np.cos(psi), y - cog_to_centre * np.sin(psi)
+
+
+def track_rate(x, t) -> np.ndarray:
+    """dx/dt of a track sampled at times t (central differences); zero for a track of one
+    sample (a run that ended at its first step)."""
+    x = np.asarray(x, dtype=float)
+    return np.gradient(x, t) if np.shape(t)[0] > 1 else np.zeros_like(x)

@@ -312,3 +312,32 @@ def test_std_ten_seconds_benchmark(bmw, benchmark):
     assert np.all(np.isfinite(out)) and out[3] > 20.0  # still driving, nothing blew up
     # its speed is the compiled port's: one numba signature (no Python fallback, no recompile)
     assert plant.backend == "numba" and len(plant._integrate.signatures) == 1
+
+
+def test_a_stiff_mb_interval_is_a_plant_error_not_a_crawl(monkeypatch, tmp_path):
+    """An interval whose integration exceeds the evaluation budget ends the run as a
+    plant_error naming it (a normal 10 ms interval needs about 8 model evaluations; 3 stands
+    in for a stiff stretch here)."""
+    import swerve.vehicle.commonroad_mb as mb
+    from swerve.errors import PlantError
+    from swerve.experiments.run import run_case
+    from swerve.scenarios.builtin import load_case
+
+    plant = CommonRoadMBPlant(COMPACT_SEDAN)
+    plant.reset(v=25.0)
+    plant.advance(0.0, DT)  # within the budget
+    monkeypatch.setattr(mb, "EVAL_BUDGET", 3)
+    with pytest.raises(PlantError, match="more than 3 model evaluations"):
+        plant.advance(0.01, DT)
+    # in the closed loop (its brake calibration, made with the full budget, is cached)
+    case = load_case("paper-scenario-1")
+    monkeypatch.setattr(mb, "EVAL_BUDGET", 20_000)
+    assert run_case(case, "commonroad-mb", oracles=False).summary["outcome"] == "avoided"
+    monkeypatch.setattr(mb, "EVAL_BUDGET", 3)
+    res = run_case(case, "commonroad-mb")  # it ends at its first step: judged, and reported
+    assert res.summary["outcome"] == "plant_error"
+    assert "model evaluations" in res.summary["plant_error"]
+    from swerve.report.output import write_all
+
+    assert write_all(res, tmp_path).name == "report.html"
+    assert (tmp_path / "commonroad_scenario.xml").stat().st_size > 0

@@ -51,6 +51,7 @@ except ImportError as e:  # pragma: no cover - the commonroad extra is missing
                       f"(pip install swerve[commonroad]): {e}") from None
 
 from swerve.errors import ParameterError, check_range
+from swerve.geometry import track_rate
 from swerve.planning import RoadLimits
 from swerve.road import ReferencePath
 from swerve.scenarios.case import CommonRoadCase
@@ -183,7 +184,7 @@ def _obstacle(oid: int, length: float, width: float, t_log: np.ndarray, x, y, ya
               t: np.ndarray):
     """A CommonRoad obstacle from a logged footprint-centre track, sampled at times ``t``."""
     yaw = np.unwrap(np.asarray(yaw, dtype=float))
-    vx, vy = np.gradient(x, t_log), np.gradient(y, t_log)
+    vx, vy = track_rate(x, t_log), track_rate(y, t_log)
     xs, ys, ps, vs = _sample(t_log, t, x, y, yaw, np.hypot(vx, vy))
     shape = Rectangle(length=float(length), width=float(width))
     init = InitialState(position=np.array([xs[0], ys[0]]), orientation=float(ps[0]),

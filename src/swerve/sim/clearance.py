@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from swerve.geometry import rectangles  # noqa: F401  (re-exported)
+from swerve.geometry import rectangles, track_rate  # noqa: F401  (rectangles re-exported)
 
 
 @dataclass(frozen=True)
@@ -98,14 +98,14 @@ def collisions(t: np.ndarray, ego_xy: tuple[np.ndarray, np.ndarray, np.ndarray],
     """First contact with each obstacle (``obstacles[id] = (polygons, x, y, present)`` on the
     grid t), in time order."""
     ex, ey, eyaw = ego_xy
-    vex, vey = np.gradient(ex, t), np.gradient(ey, t)
+    vex, vey = track_rate(ex, t), track_rate(ey, t)
     out = []
     for oid, (polys, ox, oy, there) in obstacles.items():
         hit = np.flatnonzero(there & shapely.intersects(ego_poly, polys))
         if not hit.size:
             continue
         k = int(hit[0])
-        vx, vy = np.gradient(ox, t)[k], np.gradient(oy, t)[k]
+        vx, vy = track_rate(ox, t)[k], track_rate(oy, t)[k]
         kind = contact_kind(ego_poly[k], polys[k], float(ex[k]), float(ey[k]), float(eyaw[k]),
                             length, width)
         out.append(Collision(int(oid), float(t[k]), kind,

@@ -53,6 +53,16 @@ _MB_ATOL = np.array([
     1e-7, 1e-7,  # compliant-joint deflections
 ])
 
+EVAL_BUDGET = 20_000
+"""Most model evaluations one control interval's integration may take (a normal interval takes
+about 8, the most seen on the built-ins about 500): beyond it the model is stiff there for RK23,
+and the run ends as a ``plant_error`` instead of creeping on at a fraction of a millisecond a
+step (a campaign's point would hold its worker for minutes)."""
+
+
+class _OverBudget(Exception):
+    """Raised from the right-hand side once an interval has used :data:`EVAL_BUDGET`."""
+
 
 class CommonRoadMBPlant(_CommonRoadPlant):
     """CommonRoad's multi-body model (vehicle_dynamics_mb), solve_ivp RK23 per interval."""
@@ -83,6 +93,7 @@ class CommonRoadMBPlant(_CommonRoadPlant):
         self._mass = (p.m_s, p.m_uf, p.m_ur, p.m)
         self._stopped = False
         self._inf = np.full(29, np.inf)
+        self._nfev = 0  # model evaluations of the interval being integrated (EVAL_BUDGET)
         self.reset()
 
     def _initial_state(self, x, y, psi, v):
@@ -138,6 +149,9 @@ class CommonRoadMBPlant(_CommonRoadPlant):
         return s_max
 
     def _f(self, t, y, n, t_req, a_lim, braking):
+        self._nfev += 1
+        if self._nfev > EVAL_BUDGET:
+            raise _OverBudget
         x = y.tolist()  # a copy: the model clamps wheel speeds of its argument in place
         for i in _MB_WHEELS:
             if x[i] < 0.0:
@@ -178,8 +192,16 @@ class CommonRoadMBPlant(_CommonRoadPlant):
             events = stop
         t_eval = np.arange(n + 1) * self.dt
         t_eval[-1] = T
-        sol = solve_ivp(self._f, (0.0, T), z, method="RK23", rtol=self.rtol, atol=_MB_ATOL,
-                        args=args, events=events, t_eval=t_eval)
+        self._nfev = 0
+        try:
+            sol = solve_ivp(self._f, (0.0, T), z, method="RK23", rtol=self.rtol, atol=_MB_ATOL,
+                            args=args, events=events, t_eval=t_eval)
+        except _OverBudget:
+            raise PlantError(
+                f"CommonRoad MB integration needed more than {EVAL_BUDGET} model evaluations "
+                f"over the {1e3 * T:.0f} ms from t = {self.t:.3f} s: the model is stiff there "
+                "(RK23's steps fell below a fraction of a millisecond)") from None
+        self._nfev = 0
         if not sol.success:
             raise PlantError(f"CommonRoad MB integration failed at t = {self.t:.3f} s: "
                                  f"{sol.message}")

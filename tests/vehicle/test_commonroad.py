@@ -341,3 +341,10 @@ def test_a_stiff_mb_interval_is_a_plant_error_not_a_crawl(monkeypatch, tmp_path)
 
     assert write_all(res, tmp_path).name == "report.html"
     assert (tmp_path / "commonroad_scenario.xml").stat().st_size > 0
+    # a brake calibration that fails too: the run still answers, and says what it assumed
+    from swerve.sim import braking
+
+    monkeypatch.setattr(braking, "_CACHE", {})
+    res = run_case(case, "commonroad-mb", oracles=False)
+    assert res.summary["outcome"] == "plant_error"
+    assert any("brake calibration" in w and "mu g" in w for w in res.summary["warnings"])

@@ -22,7 +22,7 @@ import numpy as np
 from swerve.control.design import design_cpc
 from swerve.control.design.steering import curvature_lock_limit, curvature_rate_limit
 from swerve.control.trackers import DEFAULT_TRACKER, MODELLED, tracker, tracker_design
-from swerve.errors import ParameterError
+from swerve.errors import ParameterError, PlantError
 from swerve.planning import PlannerConfig
 from swerve.road import ReferencePath
 from swerve.runtime import single_threaded_blas
@@ -137,10 +137,15 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
                     mu=sc.road.friction)
     if isinstance(sup, Supervisor):
         sup.flicker = pert.tracker()
+    brake_note = None
     if isinstance(sup, Supervisor):  # the planner's braking is what this car's brakes deliver
         # (the car as designed for: a perturbed car's own brakes are what the planner misjudges)
-        sup.a_brake_car = braking_deceleration(
-            pl if perturb is None else make_plant(plant_name, vehicle, act, mu=design.mu))
+        try:
+            sup.a_brake_car = braking_deceleration(
+                pl if perturb is None else make_plant(plant_name, vehicle, act, mu=design.mu))
+        except PlantError as e:  # the run itself may still go: its planner assumes mu g
+            brake_note = (f"the brake calibration (a straight full stop from 90 km/h on this "
+                          f"plant) failed, so the planner's braking assumes mu g: {e}")
 
     def hook(t, out, m):
         if progress is not None:
@@ -161,6 +166,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
                    settle=SETTLE_S if sc.ego.steady_cornering else 0.0,
                    settle_curvature=_start_curvature(case, vehicle))
     run = judge(case, res, design, vehicle, sup, pl.name, tdesign)
+    if brake_note is not None:
+        run.summary["warnings"].append(brake_note)
     run.summary["accel_ceiling"] = config.accel_margin
     run.summary["accel_ceiling_validated"] = None if ceiling is None else ceiling.to_dict()
     if ceiling is not None and not ceiling.holds:

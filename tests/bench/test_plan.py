@@ -1,5 +1,7 @@
 """Planner benchmark: a pytest-benchmark case and the bench_plan entry point."""
 
+import pytest
+
 from swerve.bench.plan import bench_plan, threat_scenarios
 from swerve.planning import plan
 from swerve.planning.verdict import Avoid, Brake, NoThreat
@@ -16,6 +18,9 @@ def test_bench_plan_keys():
     assert set(r) == {"plans", "median_us", "p99_us", "max_us", "batch_plans_per_s", "passes"}
     assert r["plans"] == 200 and r["batch_plans_per_s"] is None and r["passes"] == 2
     assert 0 < r["median_us"] <= r["p99_us"] <= r["max_us"]
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="passes"):
+            bench_plan(n=100, passes=bad)
 
 
 def test_plan_benchmark(benchmark):

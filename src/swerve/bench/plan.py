@@ -84,6 +84,7 @@ def bench_plan(n: int = 10000, seed: int = 0, impl: str = "python", passes: int 
     """Time full plans (Algorithm 1 included, default steps) over n random threat scenarios,
     each its fastest of ``passes``; ``impl`` "c": the exported C planner (:func:`bench_plan_c`),
     the same keys."""
+    _check_passes(passes)
     if impl == "c":
         return bench_plan_c(n, seed, passes=passes)[0]
     if impl != "python":
@@ -108,6 +109,11 @@ def bench_plan(n: int = 10000, seed: int = 0, impl: str = "python", passes: int 
     return _timing(times / 1000.0, passes)
 
 
+def _check_passes(passes) -> None:
+    if isinstance(passes, bool) or not isinstance(passes, int) or passes < 1:
+        raise ValueError(f"passes must be an int >= 1, got {passes!r}")
+
+
 def _timing(us: np.ndarray, passes: int) -> dict:
     """:func:`bench_plan`'s keys from each plan's time [us] (its fastest of ``passes``)."""
     return {"plans": len(us), "median_us": float(np.median(us)),
@@ -120,14 +126,14 @@ def bench_plan_c(n: int = 10000, seed: int = 0, planner=None,
     """:func:`bench_plan` on the exported C planner: each ``swerve_plan`` call timed inside C
     (the harness ``swerve_planner_bench.c``, ``clock_gettime``; the planner itself makes no
     system call) over the same scenarios, after a warm-up pass, each plan its fastest of
-    ``passes``; (the timing, with
-    :func:`bench_plan`'s keys, and the worst case over the plans of each operation count with
-    its bound: ``{name: {"max": ..., "bound": ...}}``, see
+    ``passes``; (the timing, with :func:`bench_plan`'s keys, and the worst case over the plans
+    of each operation count with its bound: ``{name: {"max": ..., "bound": ...}}``, see
     :func:`swerve.export.c_planner.op_bounds`). ``planner``: a CPlanner built with
     ``bench=True`` (default: built here)."""
     from swerve.export.c_planner import COUNTS, CPlanner, op_bounds
     from swerve.planning.planner import obstacle_rows, straight_prefix
 
+    _check_passes(passes)
     scenarios = threat_scenarios(n, seed)
     planner = CPlanner.build(bench=True) if planner is None else planner
     ego = np.array([sc[0]._row for sc in scenarios])

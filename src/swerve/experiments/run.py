@@ -140,12 +140,8 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     brake_note = None
     if isinstance(sup, Supervisor):  # the planner's braking is what this car's brakes deliver
         # (the car as designed for: a perturbed car's own brakes are what the planner misjudges)
-        try:
-            sup.a_brake_car = braking_deceleration(
-                pl if perturb is None else make_plant(plant_name, vehicle, act, mu=design.mu))
-        except PlantError as e:  # the run itself may still go: its planner assumes mu g
-            brake_note = (f"the brake calibration (a straight full stop from 90 km/h on this "
-                          f"plant) failed, so the planner's braking assumes mu g: {e}")
+        brake_note = _calibrate_brake(
+            sup, pl if perturb is None else make_plant(plant_name, vehicle, act, mu=design.mu))
 
     def hook(t, out, m):
         if progress is not None:
@@ -178,6 +174,17 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
         on_judged(run)
     run.summary["oracles"] = run_oracles(run, commonroad=oracles)
     return run
+
+
+def _calibrate_brake(sup: Supervisor, plant) -> str | None:
+    """The planner's full braking set to what ``plant`` delivers (:func:`braking_deceleration`);
+    a warning if the plant cannot run the calibration (the planner then assumes mu g)."""
+    try:
+        sup.a_brake_car = braking_deceleration(plant)
+    except PlantError as e:  # the run itself may still go
+        return (f"the brake calibration (a straight full stop from 90 km/h on this plant) "
+                f"failed, so the planner's braking assumes mu g: {e}")
+    return None
 
 
 def _checked_design(case: Case, vehicle, act, design, perturb):

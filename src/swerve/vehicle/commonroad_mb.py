@@ -201,7 +201,6 @@ class CommonRoadMBPlant(_CommonRoadPlant):
                 f"CommonRoad MB integration needed more than {EVAL_BUDGET} model evaluations "
                 f"over the {1e3 * T:.0f} ms from t = {self.t:.3f} s: the model is stiff there "
                 "(RK23's steps fell below a fraction of a millisecond)") from None
-        self._nfev = 0
         if not sol.success:
             raise PlantError(f"CommonRoad MB integration failed at t = {self.t:.3f} s: "
                                  f"{sol.message}")

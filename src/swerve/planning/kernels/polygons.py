@@ -219,13 +219,11 @@ def build_poly(obs_row, ys, v, L_e, e, t_cap, P, meta, j):
         P[j, i, 1] = hy[i]
     # the bounding box in closed form (the octagon's is the box grown by ys; the sweep, when
     # there is one, adds d on its side), so that a polygon's box and window need no vertices
-    if not math.hypot(dx, dy) > 1e-12:
-        dx = 0.0
-        dy = 0.0
-    xmin = x0 - ys + min(dx, 0.0)
-    xmax = x0 + L + ys + max(dx, 0.0)
-    ymin = yc - 0.5 * Wd - ys + min(dy, 0.0)
-    ymax = yc + 0.5 * Wd + ys + max(dy, 0.0)
+    sx, sy = (dx, dy) if math.hypot(dx, dy) > 1e-12 else (0.0, 0.0)
+    xmin = x0 - ys + min(sx, 0.0)
+    xmax = x0 + L + ys + max(sx, 0.0)
+    ymin = yc - 0.5 * Wd - ys + min(sy, 0.0)
+    ymax = yc + 0.5 * Wd + ys + max(sy, 0.0)
     for i in range(nh):
         i2 = (i + 1) % nh
         dx = hx[i2] - hx[i]

@@ -310,3 +310,46 @@ def test_dasks_low_level_logs_in_the_main_process_stay_short():
         assert all(log.maxlen == DASK_LOG_LENGTH for log in logs)
         assert len(sched.transition_log) == DASK_LOG_LENGTH  # full, and no longer
     assert dask.config.get("distributed.admin.low-level-log-length") == before > DASK_LOG_LENGTH
+
+
+def test_a_folder_resumed_with_another_setup_neither_skips_nor_counts_its_rows(tmp_path):
+    """Rows of the same points run with another plant, tracker or an edited scenario file are
+    not this campaign's: a resume runs the points again, the summary counts its own rows only
+    (and says how many others the folder holds)."""
+    import swerve
+    from swerve.experiments.campaign import (
+        _columns,
+        append_rows,
+        campaign_stats,
+        done_keys,
+        is_done,
+        setup_key,
+    )
+
+    scen = tmp_path / "s.toml"
+    scen.write_text((Path(swerve.__file__).parent / "scenarios" / "builtin"
+                     / "paper-scenario-1.toml").read_text())
+    text = CAMPAIGN.replace('"paper-scenario-1"', '"s.toml"')
+    a = load_campaign(_write(tmp_path, text, "a.toml"))
+    b = load_campaign(_write(tmp_path, text.replace("chunk_size = 1", 'controller = "cpc"'),
+                             "b.toml"))
+    c = load_campaign(_write(tmp_path, text.replace("chunk_size = 1", 'plant = "commonroad-mb"'),
+                             "c.toml"))
+    keys = {setup_key(a), setup_key(b), setup_key(c), setup_key(a, oracles=True)}
+    assert len(keys) == 4
+    assert setup_key(load_campaign(tmp_path / "a.toml")) == setup_key(a)  # stable
+    out = tmp_path / "out"
+    pts = list(a.points())
+    rows = [{**p, "outcome": "avoided", "verdict": "avoid", "min_clearance_m": 0.5,
+             "max_tracking_error_m": 0.1, "point_key": point_key(p), "setup_key": setup_key(a)}
+            for p in pts]
+    append_rows(out, rows[:3], _columns(a))
+    done_a, done_b = done_keys(out, setup_key(a)), done_keys(out, setup_key(b))
+    assert [is_done(done_a, p) for p in pts] == [True, True, True, False]
+    assert not any(is_done(done_b, p) for p in pts)
+    sa, sb = campaign_stats(out, a, setup_key(a)), campaign_stats(out, b, setup_key(b))
+    assert (sa.done, sa.other_rows) == (3, 0) and (sb.done, sb.other_rows) == (0, 3)
+    key_a = setup_key(a)
+    scen.write_text(scen.read_text() + "\n# edited\n")  # the scenario file changed
+    edited = setup_key(load_campaign(tmp_path / "a.toml"))
+    assert edited != key_a and done_keys(out, edited).size == 0

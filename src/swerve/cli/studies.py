@@ -249,6 +249,10 @@ def campaign(
         err.print(f"{res['done']}/{res['points']} points: "
                   + ", ".join(f"{k} {v}" for k, v in res["counts"].items() if v)
                   + f"; wrote {folder}")
+        if res["rows_of_other_setups"]:
+            err.print(f"{folder} also holds {res['rows_of_other_setups']} rows of another "
+                      "setup (an edited file, another plant, tracker or planner): kept, not "
+                      "counted")
 
 
 @app.command()

@@ -34,7 +34,10 @@ Execution: Dask distributed, an in-process ``LocalCluster`` of ``workers`` proce
 default, or an existing cluster (``scheduler`` = ``tcp://HOST:PORT``). Points run in chunks
 (``chunk_size``, one design each); each finished chunk is appended to the Parquet dataset
 ``rows/`` (pyarrow: one ``part-*.parquet`` per chunk, written whole then renamed), so a re-run of
-an interrupted campaign skips the points already there (by ``point_key``). The points are
+an interrupted campaign skips the points already there (by ``point_key``, among the rows of
+its own ``setup_key``: the scenario files' contents, plant, tracker, planner and oracles, so
+that a folder resumed with an edited file runs its points again and never mixes the two in
+its summary; ``campaign.json`` says how many rows of other setups it left alone). The points are
 generated lazily, design point by design point (:func:`design_groups`), and at most
 :data:`IN_FLIGHT_PER_WORKER` chunks per worker are queued at a time: memory holds those chunks
 and 8 bytes per point already done (:func:`done_keys`), never the grid. ``campaign.json``
@@ -318,7 +321,30 @@ def _freeze_once() -> None:
 # ---------------------------------------------------------------------------------- storage
 def _columns(camp: Campaign) -> list[str]:
     return [*camp.axes, *(k for k in ROW_KEYS if k not in camp.axes), "oracles_agree",
-            "contact_speed_mps", "point_key"]
+            "contact_speed_mps", "point_key", "setup_key"]
+
+
+def setup_key(camp: Campaign, oracles: bool = False) -> str:
+    """A stable id of what a point's row depends on besides its axes' values: the scenario
+    files' contents (a built-in's name), the plant, tracker, planner, min-period rule, the
+    oracles and swerve's version. A folder's rows of another setup (the file edited, another
+    plant) are neither skipped by a resumed campaign nor counted in its summary."""
+    import hashlib
+
+    from swerve import __version__
+
+    def content(src: str) -> str:
+        path = Path(src)
+        if path.is_file():
+            return hashlib.sha1(path.read_bytes()).hexdigest()
+        return src
+
+    setup = {"scenario": content(camp.scenario),
+             "sources": {k: content(v) for k, v in sorted(camp.sources.items())},
+             "plant": camp.plant, "controller": camp.controller,
+             "planner_impl": camp.planner_impl, "keep_min_period": camp.keep_min_period,
+             "oracles": bool(oracles), "swerve_version": __version__}
+    return hashlib.sha1(json.dumps(setup, sort_keys=True).encode()).hexdigest()[:16]
 
 
 SUMMARY_COLUMNS = ["outcome", "verdict", "min_clearance_m", "max_tracking_error_m",
@@ -426,19 +452,25 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
                             f"'swerve[campaign]'): {e}") from None
     out.mkdir(parents=True, exist_ok=True)
     (out / "campaign.toml").write_text(camp.text, encoding="utf-8")
-    done = done_keys(out)
+    setup = setup_key(camp, oracles)
+    done = done_keys(out, setup)
     columns = _columns(camp)
-    # the campaign's points already done (the folder may hold another campaign's rows too)
+    # the campaign's points already done (the folder may hold another campaign's rows too,
+    # and rows of these points run in another setup: neither skipped nor counted)
     n_done = 0 if done.size == 0 else sum(1 for _, pts in design_groups(camp) for p in pts
                                           if is_done(done, p))
     t0 = time.perf_counter()
-    run_points(camp, lambda rows: append_rows(out, rows, columns), workers=workers,
-               scheduler=scheduler, oracles=oracles, done=done, n_done=n_done,
-               progress=progress)
-    stats = campaign_stats(out, camp)
+
+    def sink(rows: list[dict]) -> None:
+        append_rows(out, [{**r, "setup_key": setup} for r in rows], columns)
+
+    run_points(camp, sink, workers=workers, scheduler=scheduler, oracles=oracles, done=done,
+               n_done=n_done, progress=progress)
+    stats = campaign_stats(out, camp, setup)
     counts = {k: stats.counts.get(k, 0) for k in OUTCOMES}
     res = {"points": camp.n_points, "done": stats.done, "counts": counts,
-           "wall_time_s": time.perf_counter() - t0}
+           "wall_time_s": time.perf_counter() - t0, "setup_key": setup,
+           "rows_of_other_setups": stats.other_rows}
     _write_summary(camp, out, res, stats, workers if scheduler is None else None, scheduler)
     return res
 
@@ -553,11 +585,12 @@ def _release_idle(designs: dict, current) -> None:
         designs.pop(k)[0].release()
 
 
-def campaign_stats(out: Path, camp: Campaign):
+def campaign_stats(out: Path, camp: Campaign, setup: str | None = None):
     """The :class:`~swerve.report.campaign_stats.CampaignStats` of the rows in ``out`` that
-    are this campaign's points (every axis value one of its axis's; a folder may hold rows of
-    an earlier, other campaign), read batch by batch, only the summary's columns: memory is
-    bounded by the batch and the axes, not by the grid."""
+    are this campaign's points (every axis value one of its axis's, and with ``setup`` of that
+    :func:`setup_key`; a folder may hold rows of an earlier, other campaign: counted in its
+    ``other_rows``), read batch by batch, only the summary's columns: memory is bounded by the
+    batch and the axes, not by the grid."""
     import pyarrow.parquet as pq
 
     from swerve.report.campaign_stats import CampaignStats
@@ -570,12 +603,20 @@ def campaign_stats(out: Path, camp: Campaign):
     for f in sorted((out / "rows").glob("*.parquet")):
         with pq.ParquetFile(f) as pf:
             have = set(pf.schema_arrow.names)
-            cols = [c for c in dict.fromkeys(SUMMARY_COLUMNS + list(camp.axes)) if c in have]
+            if setup is not None and "setup_key" not in have:  # written before setup keys
+                stats.other_rows += pf.metadata.num_rows
+                continue
+            keys = SUMMARY_COLUMNS + list(camp.axes) + ([] if setup is None else ["setup_key"])
+            cols = [c for c in dict.fromkeys(keys) if c in have]
             allowed = {k: set(v) for k, v in camp.axes.items() if k in have}
+            if setup is not None:
+                allowed["setup_key"] = {setup}
             for batch in pf.iter_batches(batch_size=STATS_BATCH, columns=cols,
                                          use_threads=False):
-                stats.add(r for r in batch.to_pylist()
-                          if all(r[k] in vals for k, vals in allowed.items()))
+                rows = batch.to_pylist()
+                mine = [r for r in rows if all(r[k] in vals for k, vals in allowed.items())]
+                stats.other_rows += len(rows) - len(mine)
+                stats.add(mine)
     return stats
 
 
@@ -607,4 +648,4 @@ def _write_summary(camp: Campaign, out: Path, res: dict, stats, workers, schedul
 
 __all__ = ["AXES", "Campaign", "append_rows", "design_groups", "done_keys", "is_done",
            "load_campaign", "point_key", "read_rows", "run_campaign", "run_chunk", "run_point",
-           "run_points"]
+           "run_points", "setup_key"]

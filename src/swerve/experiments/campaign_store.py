@@ -18,9 +18,10 @@ def point_key(point: dict) -> str:
     return hashlib.sha1(json.dumps(point, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def done_keys(out: Path):
-    """The ``point_key`` of every row already in ``out/rows``, as a sorted array of 64-bit
-    ints (:func:`key_int`): 8 bytes per done point, read one part file at a time."""
+def done_keys(out: Path, setup: str | None = None):
+    """The ``point_key`` of every row already in ``out/rows`` (with ``setup``: of the rows of
+    that ``setup_key`` only; a row written without one matches none), as a sorted array of
+    64-bit ints (:func:`key_int`): 8 bytes per done point, read one part file at a time."""
     import numpy as np
 
     rows = out / "rows"
@@ -29,7 +30,16 @@ def done_keys(out: Path):
         import pyarrow.parquet as pq
 
         for f in sorted(rows.glob("part-*.parquet")):
-            keys = pq.read_table(f, columns=["point_key"]).column(0).to_pylist()
+            cols = ["point_key"]
+            if setup is not None:
+                if "setup_key" not in pq.read_schema(f).names:
+                    continue
+                cols.append("setup_key")
+            t = pq.read_table(f, columns=cols)
+            keys = t.column(0).to_pylist()
+            if setup is not None:
+                keys = [k for k, s in zip(keys, t.column(1).to_pylist(), strict=True)
+                        if s == setup]
             parts.append(np.array([key_int(k) for k in keys], dtype=np.uint64))
     return np.unique(np.concatenate(parts))
 
@@ -64,7 +74,8 @@ def append_rows(out: Path, rows: list[dict], columns: list[str]) -> Path:
     return d / name
 
 
-_STR = {"outcome", "verdict", "side", "ended_by", "message", "point_key", "plant", "scenario"}
+_STR = {"outcome", "verdict", "side", "ended_by", "message", "point_key", "setup_key", "plant",
+        "scenario"}
 _INT = {"replans", "obstacles_not_passed", "seed"}
 _BOOL = {"oracles_agree"}
 

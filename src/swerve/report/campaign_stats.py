@@ -47,6 +47,7 @@ class CampaignStats:
         self._rng = random.Random(seed)
         self.counts: Counter = Counter()
         self.done = 0
+        self.other_rows = 0  # rows of the folder that are not this campaign's (not counted)
         self.mismatch = [k for k in MISMATCH if len(axes.get(k, ())) > 1]
         varied = [k for k, v in axes.items() if len(v) > 1 and k != "plant"]
         self.map_axes = tuple(varied[:2]) if len(varied) >= 2 else None

@@ -42,3 +42,49 @@ def test_velocity_changes_of_a_track():
     assert y == pytest.approx([3.0, 3.0, 1.5, 0.6])
     assert independent_check(straight(), EGO, [track]).collision
     assert track.report(1.0, 0.0).v_y == -3.0 and track.report(2.0, 0.0).v_y == 0.0
+
+
+def _every_sample(path, ego, obstacles, dt):
+    """The check measured at every sample (no pruning): (min distance, collision, t_min, j)."""
+    import shapely
+
+    from swerve.geometry import rectangle_corners
+    from swerve.planning.check import _track, default_horizon
+
+    ts = np.arange(0.0, default_horizon(path, ego, obstacles) + 0.5 * dt, dt)
+    e = shapely.polygons(rectangle_corners(path.v * ts - 0.5 * ego.length, path.y(ts),
+                                           path.psi(ts), ego.length, ego.width))
+    best = (np.inf, False, np.nan, None)
+    hit_any = False
+    for j, o in enumerate(obstacles):
+        tr = _track(o)
+        s, y, yaw = tr.footprint(ts)
+        p = shapely.polygons(rectangle_corners(s, y, yaw, tr.length, tr.width))
+        d = np.where(tr.exists(ts), shapely.distance(e, p), np.inf)
+        hit_any |= bool((shapely.intersects(e, p) & tr.exists(ts)).any())
+        i = int(np.argmin(d))
+        if d[i] < best[0]:
+            best = (float(d[i]), False, float(ts[i]), j)
+    return best[0], hit_any, best[2], best[3]
+
+
+def test_measuring_only_the_samples_that_can_be_closest_is_measuring_them_all():
+    """independent_check skips the samples whose centres are too far apart to be the closest:
+    on random plans (moving, yawed road users, collisions among them) it is the all-samples
+    measurement."""
+    from swerve.bench.plan import threat_scenarios
+    from swerve.planning.planner import plan
+    from swerve.planning.verdict import Avoid
+
+    n_hit = n = 0
+    for ego, road, obs, cfg in threat_scenarios(60, seed=11):
+        v = plan(ego, road, obs, cfg)
+        subjects = [v] if isinstance(v, Avoid) else [m for m in v.extremes if m is not None]
+        for m in subjects:
+            n += 1
+            c = independent_check(m, ego, obs, dt=0.005)
+            ref = _every_sample(m.path, ego, obs, 0.005)
+            assert (c.min_distance, c.collision, c.obstacle) == (ref[0], ref[1], ref[3])
+            assert c.t_min == ref[2] or (np.isnan(c.t_min) and np.isnan(ref[2]))
+            n_hit += c.collision
+    assert n > 60 and n_hit > 0  # collisions were among them

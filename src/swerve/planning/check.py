@@ -65,22 +65,29 @@ def independent_check(subject: PlannedPath | Maneuver, ego: EgoState,
     if t_end is None:
         t_end = default_horizon(path, ego, obstacles)
     ts = np.arange(0.0, t_end + 0.5 * dt, dt)
-    ego_xy = rectangle_corners(path.v * ts - 0.5 * ego.length, path.y(ts), path.psi(ts), ego.length,
-                    ego.width)
-    ego_polys = shapely.polygons(ego_xy)
+    ex, ey = path.v * ts - 0.5 * ego.length, path.y(ts)
+    ego_xy = rectangle_corners(ex, ey, path.psi(ts), ego.length, ego.width)
+    r_e = 0.5 * math.hypot(ego.length, ego.width)
     best = PlannedClearance(math.inf, False, math.nan, None)
     for j, o in enumerate(obstacles):
         tr = _track(o)
         s, y, yaw = tr.footprint(ts)
-        xy = rectangle_corners(s, y, yaw, tr.length, tr.width)
-        d = shapely.distance(ego_polys, shapely.polygons(xy))
-        hit = shapely.intersects(ego_polys, shapely.polygons(xy))
         there = tr.exists(ts)
-        d = np.where(there, np.where(hit, 0.0, d), np.inf)
-        hit = hit & there
+        if not there.any():
+            continue
+        # shapely measures only the samples that can be the closest: two rectangles are at
+        # most their centres' distance apart and at least that less both circumradii
+        cd = np.hypot(s - ex, y - ey)
+        lb = cd - r_e - 0.5 * math.hypot(tr.length, tr.width)
+        (idx,) = np.nonzero(there & (lb <= cd[there].min() + 1e-9))
+        ego_polys = shapely.polygons(ego_xy[idx])
+        polys = shapely.polygons(rectangle_corners(s[idx], y[idx], yaw[idx], tr.length,
+                                                   tr.width))
+        hit = shapely.intersects(ego_polys, polys)
+        d = np.where(hit, 0.0, shapely.distance(ego_polys, polys))
         i = int(np.argmin(d))
         if d[i] < best.min_distance:
-            best = PlannedClearance(float(d[i]), bool(hit.any()), float(ts[i]), j)
+            best = PlannedClearance(float(d[i]), bool(hit.any()), float(ts[idx[i]]), j)
         elif hit.any() and not best.collision:
             best = PlannedClearance(best.min_distance, True, best.t_min, best.obstacle)
     return best

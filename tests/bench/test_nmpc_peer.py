@@ -293,3 +293,21 @@ def test_errors_name_the_field(ctx):
         NMPCPlanner(n_discs=0)
     with pytest.raises(PlanningError, match="nmpc.horizon"):
         NMPCPlanner(horizon=0.1)
+
+
+def test_a_solver_is_built_on_first_need_and_its_build_is_not_latency(ctx, monkeypatch):
+    """reset builds nothing; the first plan with an obstacle builds that NLP (its seconds are
+    ``setup_s``, which the harness takes out of the plan's latency), the next one reuses it."""
+    from swerve.bench.peers import nmpc
+
+    monkeypatch.setattr(nmpc, "_CACHE", {})  # this process has built nothing yet
+    pl = NMPCPlanner(max_obstacles=2)
+    pl.reset(ctx)
+    assert pl._solvers == {} and nmpc._CACHE == {}
+    ego, pose = start()
+    first = pl.plan(0.0, ego, pose, [CAR_60M])
+    assert first.feasible and set(pl._solvers) == {1} and len(nmpc._CACHE) == 1
+    assert pl.setup_s > 0.0
+    assert first.info["solve_time_s"] < pl.setup_s  # a build costs more than a solve
+    again = pl.plan(0.1, ego, pose, [CAR_60M])
+    assert again.feasible and pl.setup_s < 1e-3 and len(nmpc._CACHE) == 1

@@ -119,7 +119,7 @@ class PeerSupervisor:
         self._t_next = t + self.period
         t0 = time.perf_counter()
         plan = self.planner.plan(t, ego, pose, obs)
-        lat = (time.perf_counter() - t0) * 1e6
+        lat = (time.perf_counter() - t0 - getattr(self.planner, "setup_s", 0.0)) * 1e6
         self.latencies.append(lat)
         ev = PeerEvent(t, plan, lat, "first detection" if self.first is None else "re-plan")
         self.first = self.first or ev

@@ -89,6 +89,9 @@ class PeerPlanner(ABC):
     """An evasive planner behind the benchmark harness."""
 
     name: str = "peer"
+    setup_s: float = 0.0
+    """Of the last ``plan`` call's wall time, the seconds of one-time setup in it (a solver
+    built on first need): not the plan's latency, which the harness measures without it."""
 
     def reset(self, ctx: PlanningContext) -> None:  # noqa: B027 (optional hook)
         """Prepare for a new case (build models, solvers, coordinate systems)."""

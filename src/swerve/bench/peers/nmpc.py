@@ -68,8 +68,9 @@ swerve's "side with the lowest peak curvature". Later plans warm-start from the 
 solution shifted by the elapsed time (primal and dual), keeping the side (hysteresis).
 
 Solver: ``nlpsol('ipopt')`` on an SX graph, one per obstacle-slot count (0..max_obstacles),
-built in ``reset`` and cached per process (vehicle, road limits and speed are parameters, so a
-new case reuses them: ~2-5 s per count the first time); each plan only sets parameters and
+built when a plan first needs that count (its build is not in the plan's latency) and cached
+per process (vehicle, road limits and speed are parameters, so a
+new case reuses them: ~1-5 s per count the first time); each plan only sets parameters and
 bounds. Unused slots do not exist (the solver with the right count is used). Options:
 ``print_level 0``, ``sb yes``, ``print_time 0``; ``tol 1e-6`` and ``constr_viol_tol 1e-4``
 (0.1 mm, also for "acceptable" points: the plan is a reference for a tracker with ~0.1 m error,
@@ -341,8 +342,10 @@ class NMPCPlanner(PeerPlanner):
 
     # ------------------------------------------------------------------ build
     def reset(self, ctx: PlanningContext) -> None:
-        """Build (or fetch from the per-process cache) the NLPs, one per obstacle count."""
+        """The horizon, limits and bounds for this run (the NLPs, one per obstacle count, are
+        built on first use: :meth:`_solver`)."""
         self.ctx = ctx
+        self.setup_s = 0.0
         veh, cfg = ctx.vehicle, ctx.config
         self.dt = check_range("ctx.dt", ctx.dt, 0.0, 1.0, lo_open=True, unit="s",
                               err=PlanningError)
@@ -369,18 +372,8 @@ class NMPCPlanner(PeerPlanner):
         lbx[NX + 5:iu:NX], ubx[NX + 5:iu:NX] = -veh.max_steer, veh.max_steer
         lbx[iu:], ubx[iu:] = -veh.max_steer_rate, veh.max_steer_rate
         self._lbx, self._ubx = lbx, ubx
-        self._solvers = {}
-        for k in range(self.max_obstacles + 1):
-            fresh = (self.N, self.dt, self.n_discs, k, self.weights, ipopt_key) not in _CACHE
-            self._solvers[k] = _build_nlp(self.N, self.dt, self.n_discs, k, self.weights,
-                                          ipopt_key)
-            if fresh:  # a throw-away solve: latencies measure solving, not plugin loading
-                S = self._solvers[k]
-                obs = np.zeros((N_OBS, k))
-                obs[0], obs[2], obs[4:6] = PARKED, 20.0, 1.0
-                S["solver"](x0=np.zeros(S["nw"]), p=self._params(20.0, np.zeros(self.N), obs),
-                            lbx=self._bounds(np.zeros(NX))[0], ubx=self._bounds(np.zeros(NX))[1],
-                            lbg=S["lbg"], ubg=S["ubg"])
+        self._ipopt_key = ipopt_key
+        self._solvers = {}  # built (or fetched) on the first plan with that many obstacles
         self._prev = None  # the last successful solution, for the warm start
         self._s_guess = None
         # load the road's compiled kernels now, not in the first plan
@@ -389,6 +382,24 @@ class NMPCPlanner(PeerPlanner):
         ctx.road.project(float(x0[0]), float(y0[0]), ctx.s_front0)
         ctx.road.curvature(np.array([ctx.s_front0]))
         ctx.road.from_frenet(np.array([ctx.s_front0]), np.array([0.0]))
+
+    def _solver(self, k: int) -> dict:
+        """The NLP with ``k`` obstacle slots: built (or fetched from the per-process cache) on
+        first use, then solved once, thrown away, so that IPOPT's plugin loading is not in a
+        plan's latency."""
+        if k in self._solvers:
+            return self._solvers[k]
+        key = (self.N, self.dt, self.n_discs, k, self.weights, self._ipopt_key)
+        fresh = key not in _CACHE
+        S = self._solvers[k] = _build_nlp(self.N, self.dt, self.n_discs, k, self.weights,
+                                          self._ipopt_key)
+        if fresh:
+            obs = np.zeros((N_OBS, k))
+            obs[0], obs[2], obs[4:6] = PARKED, 20.0, 1.0
+            lbx, ubx = self._bounds(np.zeros(NX))
+            S["solver"](x0=np.zeros(S["nw"]), p=self._params(20.0, np.zeros(self.N), obs),
+                        lbx=lbx, ubx=ubx, lbg=S["lbg"], ubg=S["ubg"])
+        return S
 
     def _params(self, v: float, kappa: np.ndarray, obs: np.ndarray, lin=None) -> np.ndarray:
         """The NLP's parameter vector at speed v, curvatures and obstacle slots."""
@@ -412,6 +423,7 @@ class NMPCPlanner(PeerPlanner):
         if not hasattr(self, "_solvers"):
             raise PlanningError("nmpc: plan() before reset(ctx)")
         t0_wall = time.perf_counter()
+        self.setup_s = 0.0
         self._last_results = []
         ctx, cfg, N, dt = self.ctx, self.ctx.config, self.N, self.dt
         v = max(float(pose.v), V_MIN)
@@ -425,7 +437,10 @@ class NMPCPlanner(PeerPlanner):
         lin = _lin_parameters(ctx.vehicle, v, cfg.mu, dt)
         sel, n_relevant = self._relevant(ego, s_ref, pr.e, v, obstacles)
         n = len(sel)
-        S = self._solvers[n]
+        t_build = time.perf_counter()
+        S = self._solver(n)
+        self.setup_s = time.perf_counter() - t_build  # a latency is the plan's, not the build's
+        t0_wall += self.setup_s
         obs = np.zeros((N_OBS, n))
         for j, (o, s_c) in enumerate(sel):
             L, W = o.bbox

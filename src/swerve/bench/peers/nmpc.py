@@ -386,9 +386,11 @@ class NMPCPlanner(PeerPlanner):
     def _solver(self, k: int) -> dict:
         """The NLP with ``k`` obstacle slots: built (or fetched from the per-process cache) on
         first use, then solved once, thrown away, so that IPOPT's plugin loading is not in a
-        plan's latency."""
+        plan's latency: its seconds are ``setup_s``."""
+        self.setup_s = 0.0
         if k in self._solvers:
             return self._solvers[k]
+        t_build = time.perf_counter()
         key = (self.N, self.dt, self.n_discs, k, self.weights, self._ipopt_key)
         fresh = key not in _CACHE
         S = self._solvers[k] = _build_nlp(self.N, self.dt, self.n_discs, k, self.weights,
@@ -399,6 +401,7 @@ class NMPCPlanner(PeerPlanner):
             lbx, ubx = self._bounds(np.zeros(NX))
             S["solver"](x0=np.zeros(S["nw"]), p=self._params(20.0, np.zeros(self.N), obs),
                         lbx=lbx, ubx=ubx, lbg=S["lbg"], ubg=S["ubg"])
+        self.setup_s = time.perf_counter() - t_build
         return S
 
     def _params(self, v: float, kappa: np.ndarray, obs: np.ndarray, lin=None) -> np.ndarray:
@@ -423,7 +426,6 @@ class NMPCPlanner(PeerPlanner):
         if not hasattr(self, "_solvers"):
             raise PlanningError("nmpc: plan() before reset(ctx)")
         t0_wall = time.perf_counter()
-        self.setup_s = 0.0
         self._last_results = []
         ctx, cfg, N, dt = self.ctx, self.ctx.config, self.N, self.dt
         v = max(float(pose.v), V_MIN)
@@ -437,10 +439,8 @@ class NMPCPlanner(PeerPlanner):
         lin = _lin_parameters(ctx.vehicle, v, cfg.mu, dt)
         sel, n_relevant = self._relevant(ego, s_ref, pr.e, v, obstacles)
         n = len(sel)
-        t_build = time.perf_counter()
         S = self._solver(n)
-        self.setup_s = time.perf_counter() - t_build  # a latency is the plan's, not the build's
-        t0_wall += self.setup_s
+        t0_wall += self.setup_s  # a latency is the plan's, not the build's
         obs = np.zeros((N_OBS, n))
         for j, (o, s_c) in enumerate(sel):
             L, W = o.bbox

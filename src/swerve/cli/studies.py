@@ -187,8 +187,8 @@ def campaign(
         help="Output folder (default out/campaign-NAME): rows/ (Parquet), campaign.json, "
              "campaign.html; a re-run resumes it.")] = None,
     workers: Annotated[int | None, typer.Option(
-        help="Worker processes of the in-process Dask LocalCluster (default: the CPU "
-             "count).")] = None,
+        help="Worker processes of the in-process Dask LocalCluster; 1 runs in this process "
+             "(default: the CPU count).")] = None,
     scheduler: Annotated[str | None, typer.Option(
         help="Run on an existing Dask cluster: tcp://HOST:PORT.")] = None,
     oracles: Annotated[bool, typer.Option(

@@ -31,7 +31,8 @@ car's against the design's), ``gyro_bias_radps``, ``position_noise_m``, ``track_
 otherwise; designs are computed once per distinct design point, on the cluster, and shared.
 
 Execution: Dask distributed, an in-process ``LocalCluster`` of ``workers`` processes by
-default, or an existing cluster (``scheduler`` = ``tcp://HOST:PORT``). Points run in chunks
+default (one worker: this process, no cluster), or an existing cluster (``scheduler`` =
+``tcp://HOST:PORT``). Points run in chunks
 (``chunk_size``, one design each); each finished chunk is appended to the Parquet dataset
 ``rows/`` (pyarrow: one ``part-*.parquet`` per chunk, written whole then renamed), so a re-run of
 an interrupted campaign skips the points already there (by ``point_key``, among the rows of
@@ -443,10 +444,14 @@ IN_FLIGHT_PER_WORKER = 3
 def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str | None = None,
                  oracles: bool = False,
                  progress: Callable[[int, int], None] | None = None) -> dict:
-    """Run (or resume) a campaign into ``out``; the ``--json`` object."""
+    """Run (or resume) a campaign into ``out``; the ``--json`` object. One worker and no
+    ``scheduler``: in this process (no cluster), as ``swerve sweep`` does."""
+    here = workers == 1 and scheduler is None
     try:
-        import dask.distributed  # noqa: F401 - checked before any work
-        import pyarrow  # noqa: F401
+        import pyarrow  # noqa: F401 - checked before any work
+
+        if not here:
+            import dask.distributed  # noqa: F401
     except ImportError as e:
         raise ScenarioError(f"swerve campaign needs Dask distributed and pyarrow (pip install "
                             f"'swerve[campaign]'): {e}") from None
@@ -465,7 +470,7 @@ def run_campaign(camp: Campaign, out: Path, *, workers: int = 1, scheduler: str 
         append_rows(out, [{**r, "setup_key": setup} for r in rows], columns)
 
     run_points(camp, sink, workers=workers, scheduler=scheduler, oracles=oracles, done=done,
-               n_done=n_done, progress=progress)
+               n_done=n_done, in_process=here, progress=progress)
     stats = campaign_stats(out, camp, setup)
     counts = {k: stats.counts.get(k, 0) for k in OUTCOMES}
     res = {"points": camp.n_points, "done": stats.done, "counts": counts,

@@ -98,9 +98,9 @@ def test_tune_cache_is_used(monkeypatch):
 
     def counted(name, gains, *args, **kwargs):
         calls.append(name)
-        return 0.0  # every candidate ties: the first of the grid wins
+        return 0.0, 0  # every candidate ties (its cost, its worst run): the first one wins
 
-    monkeypatch.setattr(T, "evaluate", counted)
+    monkeypatch.setattr(T, "_cost", counted)
     assert tune("stanley", COMPACT_SEDAN, None, 1.0) == g and calls == []  # a hit: no search
     assert T.clear_cache("stanley") == 1
     assert tune("stanley", COMPACT_SEDAN, None, 1.0) == T.candidates("stanley")[0]

@@ -13,7 +13,9 @@ from ``seed``, so slow, poorly damped or rate-limit-sensitive candidates show.
 
 Cost: the max over the runs of max |e_cg| for t >= ``T_SETTLE``; a candidate that diverges
 (|e_cg| > 5 m, a non-finite command or a plant error) costs inf. The first candidate of least
-cost wins (grid order, so ties are deterministic). One gain set serves all speeds: the speed
+cost wins (grid order, so ties are deterministic); a candidate's runs stop at the first that
+is as bad as the best cost so far, the best's worst run first (the max can only grow: the same
+winner, fewer runs). One gain set serves all speeds: the speed
 dependence is in each controller's structure (look-ahead k(v) schedule with the tuned exponent
 p, pure pursuit l_d = k_ld v + ld_min, Stanley's 1/(v + k_soft), LQR/MPC re-designed at each
 speed from speed-free weights).
@@ -146,21 +148,35 @@ def _offsets(n: int, seed: int) -> np.ndarray:
 def evaluate(name: str, gains: dict, vehicle, actuator=None, mu: float = 1.0,
              manoeuvres=None, seed: int = 0, plant: str = "single-track") -> float:
     """Training cost of one candidate: max over runs of max |e_cg| for t >= T_SETTLE."""
+    return _cost(name, gains, vehicle, actuator, mu, manoeuvres, seed, plant)[0]
+
+
+def _cost(name: str, gains: dict, vehicle, actuator, mu: float, manoeuvres, seed: int,
+          plant: str = "single-track", stop_at: float = math.inf, first: int = 0):
+    """(cost, the run that gave it) of :func:`evaluate`, run ``first`` first; once a run's
+    error reaches ``stop_at`` the rest are not run (the cost returned is then that run's, a
+    lower bound >= stop_at: the candidate cannot beat a cost of stop_at)."""
     manoeuvres = default_training_set() if manoeuvres is None else manoeuvres
     off = _offsets(len(manoeuvres), seed)
-    worst = 0.0
-    for (_, path, v, duration), (e0, h0) in zip(manoeuvres, off, strict=True):
+    order = [first, *(i for i in range(len(manoeuvres)) if i != first)]
+    worst, arg = 0.0, first
+    for i in order:
+        (_, path, v, duration), (e0, h0) = manoeuvres[i], off[i]
         try:
             ctrl = make_controller(name, vehicle, actuator, v, mu, tuned=gains)
             res = simulate(make_plant(plant, vehicle, actuator, mu), ctrl, path, duration, v,
                            lateral_offset=float(e0), heading_offset=float(h0))
         except (SwerveError, np.linalg.LinAlgError, FloatingPointError):
-            return math.inf
+            return math.inf, i
         e = np.abs(res.e_cg)
         if not np.all(np.isfinite(e)) or e.max() > E_DIVERGED:
-            return math.inf
-        worst = max(worst, float(e[res.t >= T_SETTLE].max()))
-    return worst
+            return math.inf, i
+        run = float(e[res.t >= T_SETTLE].max())
+        if run > worst:
+            worst, arg = run, i
+        if worst >= stop_at:
+            break
+    return worst, arg
 
 
 def _fingerprint(manoeuvres) -> str:
@@ -182,13 +198,16 @@ def tune(name: str, vehicle, actuator=None, mu: float = 1.0, training_set=None,
     key = (name, vehicle.name, actuator, float(mu), int(seed), _fingerprint(manoeuvres))
     if key in _CACHE:
         return dict(_CACHE[key])
-    best, best_cost = {}, math.inf
+    best, best_cost, hard = {}, math.inf, 0
     for gains in candidates(name):
-        cost = evaluate(name, gains, vehicle, actuator, mu, manoeuvres, seed)
+        # the best candidate's worst run first: a candidate is dropped at its first run as
+        # bad as the best's cost (the cost is a max: it can only grow), the same winner
+        cost, arg = _cost(name, gains, vehicle, actuator, mu, manoeuvres, seed,
+                          stop_at=best_cost, first=hard)
         if verbose:
-            print(f"{name} {gains} -> {cost:.4f} m")
+            print(f"{name} {gains} -> {'>= ' if cost >= best_cost else ''}{cost:.4f} m")
         if cost < best_cost:
-            best, best_cost = gains, cost
+            best, best_cost, hard = gains, cost, arg
     _CACHE[key] = dict(best)
     return dict(best)
 

@@ -18,11 +18,13 @@ F = dict(allow_nan=False, allow_infinity=False)
 
 
 def _strip(d):
-    """The summary without wall times (the planner's latencies)."""
+    """The summary without wall times (the planner's latencies, and the warning of a plan that
+    took longer to compute than the latency the run assumed: a loaded machine's)."""
     if isinstance(d, dict):
         return {k: _strip(v) for k, v in d.items() if "latency_us" not in k}
     if isinstance(d, list | tuple):
-        return [_strip(v) for v in d]
+        return [_strip(v) for v in d
+                if not (isinstance(v, str) and v.startswith("a plan took"))]
     return d
 
 

@@ -11,9 +11,13 @@ $(PY):
 
 # Every run reinstalls this checkout, editable, with every extra and the test tools. pip only
 # checks what is already there, and --no-build-isolation skips a fresh build environment, so
-# this is fast when nothing changed.
+# this is fast when nothing changed. --no-compile: a module is byte-compiled when first
+# imported, and kept (PYTHONDONTWRITEBYTECODE is not passed on), not every installed file up
+# front (about 20 s of a fresh install).
+unexport PYTHONDONTWRITEBYTECODE
 venv: | $(PY)
-	$(PY) -m pip install -q --disable-pip-version-check --no-build-isolation -e ".[all,test]"
+	$(PY) -m pip install -q --disable-pip-version-check --no-build-isolation --no-compile \
+	  -e ".[all,test]"
 
 lint: venv
 	$(VENV)/bin/ruff check src tests

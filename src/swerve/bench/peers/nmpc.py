@@ -69,12 +69,12 @@ solution shifted by the elapsed time (primal and dual), keeping the side (hyster
 
 Solver: ``nlpsol('ipopt')`` on an SX graph, one per obstacle-slot count (0..max_obstacles),
 built when a plan first needs that count (its build is not in the plan's latency) and cached
-per process (vehicle, road limits and speed are parameters, so a
-new case reuses them: ~1-5 s per count the first time); each plan only sets parameters and
-bounds. Unused slots do not exist (the solver with the right count is used). Options:
-``print_level 0``, ``sb yes``, ``print_time 0``; ``tol 1e-6`` and ``constr_viol_tol 1e-4``
-(0.1 mm, also for "acceptable" points: the plan is a reference for a tracker with ~0.1 m error,
-tighter optimality buys nothing, the constraint tolerance is what keeps y_safe);
+per process (vehicle, road limits and speed are parameters, so a new case reuses them: ~1-5 s
+per count the first time); each plan only sets parameters and bounds. Unused slots do not
+exist (the solver with the right count is used). Options: ``print_level 0``, ``sb yes``,
+``print_time 0``; ``tol 1e-6`` and ``constr_viol_tol 1e-4`` (0.1 mm, also for "acceptable"
+points: the plan is a reference for a tracker with ~0.1 m error, tighter optimality buys
+nothing, the constraint tolerance is what keeps y_safe);
 ``acceptable_tol 1e-4`` after 5 iterations; ``max_iter 100`` (warm solves take 4-9 iterations,
 cold ones 7-21 in the tests; a hopeless case spends ~70 in restoration before IPOPT reports
 it infeasible, more would be latency, not information); MUMPS. Warm start:

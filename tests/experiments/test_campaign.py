@@ -353,3 +353,23 @@ def test_a_folder_resumed_with_another_setup_neither_skips_nor_counts_its_rows(t
     scen.write_text(scen.read_text() + "\n# edited\n")  # the scenario file changed
     edited = setup_key(load_campaign(tmp_path / "a.toml"))
     assert edited != key_a and done_keys(out, edited).size == 0
+
+
+def test_a_cluster_whose_workers_cannot_start_says_why(monkeypatch):
+    """A script that runs a sweep on several workers without a main guard: each worker process
+    re-imports it and would start a cluster of its own. There the start is refused, saying
+    why; the script's own cluster then fails to start, and says why too (not Dask's bare
+    "Nanny failed to start")."""
+    import multiprocessing
+
+    from swerve.errors import ScenarioError
+    from swerve.experiments.campaign import _local_cluster
+
+    def failing(**kw):
+        raise RuntimeError("Nanny failed to start.")
+
+    with pytest.raises(ScenarioError, match='Nanny failed to start.*__name__ == "__main__"'):
+        _local_cluster(failing, 2)
+    monkeypatch.setattr(multiprocessing.current_process(), "_inheriting", True, raising=False)
+    with pytest.raises(ScenarioError, match="re-import the script"):
+        _local_cluster(lambda **kw: pytest.fail("no cluster in a worker's bootstrap"), 2)

@@ -380,8 +380,7 @@ def _client(workers: int, scheduler: str | None):
             # took 1.5x as long in a worker as in this process)
             with dask.config.set({"distributed.worker.profile.enabled": False,
                                   "distributed.nanny.pre-spawn-environ": _worker_environ()}):
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                                       processes=True, dashboard_address=None)
+                cluster = _local_cluster(LocalCluster, workers)
             client = Client(cluster)
         else:
             client = Client(scheduler)
@@ -391,6 +390,27 @@ def _client(workers: int, scheduler: str | None):
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def _local_cluster(LocalCluster, workers: int):
+    """A LocalCluster of ``workers`` processes; a ScenarioError saying why when its workers
+    cannot start, most often a script without a main guard (each worker process re-imports
+    the script that started it, which then starts a cluster of its own)."""
+    import multiprocessing
+
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise ScenarioError(_GUARD)  # in such a worker, importing the script: say why
+    try:
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None)
+    except RuntimeError as e:
+        raise ScenarioError(f"Dask could not start {workers} local worker processes ({e}). "
+                            f"{_GUARD}") from e
+
+
+_GUARD = ("Worker processes re-import the script that starts them: a script that runs a sweep "
+          "or campaign on several workers must do so under `if __name__ == \"__main__\":` "
+          "(or use workers=1, which runs in this process).")
 
 
 def _worker_environ() -> dict:

@@ -158,7 +158,9 @@ def sweep(source: str, grid: SweepGrid, *, plant: str | None = None, workers: in
     (``"scenario"``; points of a scenario without one use their design's). ``controller``:
     the tracker of every point (None: the scenario's ``[controller] name``, or the default).
     ``planner_impl``: every point planned by swerve's numba kernels (python) or the exported C
-    planner (c; each worker builds or loads it from the user's cache).
+    planner (c; each worker builds or loads it from the user's cache). ``workers`` > 1 starts
+    worker processes that re-import the calling script: call it under ``if __name__ ==
+    "__main__":`` (without, a ScenarioError says so).
     """
     from swerve.experiments.run import PLANNER_IMPLS
 

@@ -272,9 +272,40 @@ def test_bad_commonroad_run_options_exit_2_naming_them(args, name):
 
 
 def test_the_commonroad_options_are_refused_for_a_toml_scenario():
-    for args in (["--mu", "0.5"], ["--until-passed"]):
+    for args in (["--obstacle-at-m", "30"], ["--duration-s", "5"], ["--no-file-obstacles"]):
         res = CliRunner().invoke(app, ["run", "paper-scenario-1", *args])
         assert res.exit_code == 2 and args[0] in res.output and "CommonRoad" in res.output
+    # a sweep point's options: only as the run of one
+    for args in (["--mu", "0.5"], ["--gap-m", "30"], ["--speed-kmh", "70"],
+                 ["--keep-min-period"]):
+        res = CliRunner().invoke(app, ["run", "paper-scenario-1", *args])
+        assert res.exit_code == 2 and args[0] in res.output and "--until-passed" in res.output
+    for args in (["--until-passed", "--gap-m", "nan"], ["--until-passed", "--gap-m", "-1"],
+                 ["--until-passed", "--speed-kmh", "0"], ["--until-passed", "--mu", "inf"]):
+        res = CliRunner().invoke(app, ["run", "paper-scenario-1", *args])
+        assert res.exit_code == 2 and args[1] in res.output, res.output
+    for args in (["--gap-m", "30"], ["--keep-min-period"]):  # a TOML file's own
+        res = CliRunner().invoke(app, ["run", ZAM, *args])
+        assert res.exit_code == 2 and args[0] in res.output and "TOML" in res.output
+
+
+@pytest.mark.parametrize("keep", [False, True])
+def test_a_toml_point_is_swerve_run_until_passed(tmp_path, keep):
+    """A TOML scenario's sweep point is ``swerve run SCENARIO --until-passed --speed-kmh V
+    --gap-m X --mu MU`` (``--keep-min-period`` as the sweep's): the same run."""
+    (row,) = run_group("paper-scenario-1", 70.0, 0.7, (30.0,), keep_min_period=keep)
+    res = CliRunner().invoke(app, [
+        "run", "paper-scenario-1", "--until-passed", "--speed-kmh", "70", "--gap-m", "30",
+        "--mu", "0.7", *(["--keep-min-period"] if keep else []), "--out", str(tmp_path),
+        "--json"])
+    assert res.exit_code in (0, 1), res.output
+    summary = json.loads(res.stdout[res.stdout.index("{"):])
+    common = [k for k in ROW_KEYS if k in summary and k != "obstacles_not_passed"]
+    assert len(common) >= 15
+    assert {k: row[k] for k in common} == {k: summary[k] for k in common}
+    assert summary["ended_by"] == "passed"
+    # the point's T_min: its own design's, or the file's [planner] min_period_s
+    assert (summary["T_min_s"] == load("paper-scenario-1").planner.min_period_s) == keep
 
 
 def test_files_and_figures(small, tmp_path):

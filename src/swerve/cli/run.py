@@ -17,11 +17,23 @@ control or on the road, or the plant gave up."""
 
 
 MuOption = Annotated[float | None, typer.Option(
-    help="CommonRoad: road friction (default: the file's underground's, else 0.9).")]
+    help="Road friction (CommonRoad default: the file's underground's, else 0.9; TOML: with "
+         "--until-passed).")]
 UntilPassedOption = Annotated[bool, typer.Option(
-    "--until-passed", help="CommonRoad: end the run 2 s after the ego rear has passed the first "
-                           "injected obstacle (at the initial speed), as a sweep or campaign "
-                           "point does; its road is that stretch's.")]
+    "--until-passed", help="Run a sweep or campaign point: end the run 2 s after the ego rear "
+                           "has passed the first obstacle (CommonRoad: the first injected one, "
+                           "its road that stretch's; TOML: the file's first, at --speed-kmh, "
+                           "--gap-m and --mu, the others the file's).")]
+ErrorAwareOption = Annotated[bool | None, typer.Option(
+    "--error-aware/--no-error-aware",
+    help="Widen y_safe and the road-edge margin by the tracker's predicted tracking error "
+         "(default: the scenario's [planner] error_aware, true unless it says otherwise).")]
+GapOption = Annotated[float | None, typer.Option(
+    help="TOML, with --until-passed: the first obstacle's gap [m] (its x_m), a sweep point's "
+         "(default: the file's).")]
+KeepMinPeriodOption = Annotated[bool, typer.Option(
+    "--keep-min-period", help="TOML, with --until-passed: keep the file's [planner] "
+                              "min_period_s (a sweep point's T_min is its own design's).")]
 ControllerOption = Annotated[str | None, typer.Option(
     help="Tracker: lqr-preview (the speed-scheduled LQ preview law with a 30 ms dead-time "
          "allowance, the default), cpc (the paper's CPC) or cpc-ff (the CPC around a "
@@ -54,16 +66,14 @@ def run(
              "end of the map or the recording ends, at most 15 s).")] = None,
     mu: MuOption = None,
     until_passed: UntilPassedOption = False,
+    gap_m: GapOption = None,
+    keep_min_period: KeepMinPeriodOption = False,
     trigger: Annotated[str | None, typer.Option(
         help="When to act: detection (plan when a threat is first seen; TOML default) or "
              "last-point (act when the last point to brake or steer is about to pass; "
              "CommonRoad default).")] = None,
     controller: ControllerOption = None,
-    error_aware: Annotated[bool | None, typer.Option(
-        "--error-aware/--no-error-aware",
-        help="Widen y_safe and the road-edge margin by the tracker's predicted tracking error "
-             "(default: the scenario's [planner] error_aware, true unless it says "
-             "otherwise).")] = None,
+    error_aware: ErrorAwareOption = None,
     planner_impl: Annotated[str, typer.Option(help="The planner: python (numba kernels) or c "
                                               "(the exported C, compiled once).")] = "python",
 ) -> None:
@@ -81,7 +91,7 @@ def run(
                           f"{planner_impl!r}"))
     case = _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacle_size,
                       no_file_obstacles, duration_s, trigger, controller, error_aware, mu,
-                      until_passed)
+                      until_passed, gap_m, keep_min_period)
     name = case.name
     try:
         from swerve.scenarios.names import safe_name
@@ -113,30 +123,31 @@ def run(
 
 def _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacle_size,
                no_file_obstacles, duration_s, trigger, controller, error_aware, mu=None,
-               until_passed=False):
+               until_passed=False, gap_m=None, keep_min_period=False):
     """The case ``swerve run``'s arguments name (exit 2 on invalid input)."""
     from swerve.vehicle import PLANTS
 
     try:
         if plant is not None and plant not in PLANTS:
             raise SwerveError(f"--plant must be one of {', '.join(PLANTS)}, got {plant!r}")
-        cr_options = {"--speed-kmh": speed_kmh, "--obstacle-at-m": obstacle_at_m,
-                      "--obstacle-lane": obstacle_lane, "--obstacle-size": obstacle_size,
+        point = {"--speed-kmh": speed_kmh, "--mu": mu, "--gap-m": gap_m,
+                 "--keep-min-period": keep_min_period or None}  # a sweep point's
+        cr_options = {"--obstacle-at-m": obstacle_at_m, "--obstacle-lane": obstacle_lane,
+                      "--obstacle-size": obstacle_size,
                       "--no-file-obstacles": no_file_obstacles or None,
-                      "--duration-s": duration_s, "--mu": mu,
-                      "--until-passed": until_passed or None}
+                      "--duration-s": duration_s}
+        _check_speed_mu(speed_kmh, mu)
         if Path(scenario).suffix.lower() == ".xml":
+            for k in ("--gap-m", "--keep-min-period"):
+                if point[k] is not None:
+                    raise SwerveError(f"{k}: only for a TOML scenario's first obstacle and "
+                                      f"[planner] (a CommonRoad run injects its obstacle: "
+                                      f"--obstacle-at-m)")
             case = _commonroad_case(scenario, plant, speed_kmh, obstacle_at_m or [],
                                     obstacle_lane or [], obstacle_size or [],
                                     no_file_obstacles, duration_s, mu, until_passed)
         else:
-            given = [k for k, v in cr_options.items() if v is not None]
-            if given:
-                raise SwerveError(f"{given[0]}: only for a CommonRoad scenario (.xml); a TOML "
-                                  f"scenario sets it in its file")
-            from swerve.scenarios.builtin import load_case
-
-            case = load_case(scenario)
+            case = _toml_case(scenario, point, cr_options, until_passed)
         if trigger is not None:
             case = _with_trigger(case, trigger)
         if controller is not None:
@@ -146,6 +157,42 @@ def _load_case(scenario, plant, speed_kmh, obstacle_at_m, obstacle_lane, obstacl
     except SwerveError as e:
         _fail(e)
     return case
+
+
+def _toml_case(scenario: str, point: dict, cr_options: dict, until_passed: bool):
+    """A TOML scenario's case: the file's, or with --until-passed a sweep point's (the
+    file's speed, first gap and friction where --speed-kmh, --gap-m or --mu is not given)."""
+    import math
+
+    given = [k for k, v in cr_options.items() if v is not None]
+    if given:
+        raise SwerveError(f"{given[0]}: only for a CommonRoad scenario (.xml); a TOML "
+                          f"scenario sets it in its file")
+    if not until_passed:
+        given = [k for k, v in point.items() if v is not None]
+        if given:
+            raise SwerveError(f"{given[0]}: for a TOML scenario only with --until-passed (the "
+                              f"run of a sweep point); otherwise its file sets it")
+        from swerve.scenarios.builtin import load_case
+
+        return load_case(scenario)
+    gap = point["--gap-m"]
+    if gap is not None and not (math.isfinite(gap) and 0.0 <= gap <= 1000.0):
+        raise SwerveError(f"--gap-m must be a gap in [0, 1000] m, got {gap!r}")
+    from swerve.experiments.points import scenario_point_case
+
+    return scenario_point_case(scenario, point["--speed-kmh"], gap, point["--mu"],
+                               keep_min_period=bool(point["--keep-min-period"]))
+
+
+def _check_speed_mu(speed_kmh, mu) -> None:
+    """--speed-kmh and --mu, where given: a speed in (0, 250] km/h, a friction in (0, 1.5]."""
+    import math
+
+    if speed_kmh is not None and not (math.isfinite(speed_kmh) and 0.0 < speed_kmh <= 250.0):
+        raise SwerveError(f"--speed-kmh must be in (0, 250] km/h, got {speed_kmh!r}")
+    if mu is not None and not (math.isfinite(mu) and 0.0 < mu <= 1.5):
+        raise SwerveError(f"--mu must be a road friction in (0, 1.5], got {mu!r}")
 
 
 def _with_trigger(case, trigger: str):
@@ -164,12 +211,8 @@ def _commonroad_case(path: str, plant, speed_kmh, at_m: list[float], lanes: list
 
     from swerve.scenarios.commonroad_import import LANES, InjectedObstacle, load_commonroad
 
-    if speed_kmh is not None and not (math.isfinite(speed_kmh) and 0.0 < speed_kmh <= 250.0):
-        raise SwerveError(f"--speed-kmh must be in (0, 250] km/h, got {speed_kmh!r}")
     if duration_s is not None and not (math.isfinite(duration_s) and 0.0 < duration_s <= 600.0):
         raise SwerveError(f"--duration-s must be in (0, 600] s, got {duration_s!r}")
-    if mu is not None and not (math.isfinite(mu) and 0.0 < mu <= 1.5):
-        raise SwerveError(f"--mu must be a road friction in (0, 1.5], got {mu!r}")
     if until_passed and duration_s is not None:
         raise SwerveError("--until-passed: the run's end is its own; give it or --duration-s, "
                           "not both")

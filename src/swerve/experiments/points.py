@@ -5,7 +5,9 @@ How a point is made from the scenario:
 - TOML scenario or built-in: ``ego.speed_kmh``, ``road.friction`` and the *first* obstacle's
   ``x_m`` (the gap from the ego front bumper to its rear) are replaced; every other obstacle
   and key stays, but ``[planner] min_period_s``: a point's T_min is its own design's (its
-  speed and friction), unless ``keep_min_period``.
+  speed and friction), unless ``keep_min_period``. The run of ``swerve run FILE.toml
+  --until-passed --speed-kmh V --gap-m X --mu MU [--keep-min-period]``
+  (:func:`scenario_point_case`).
 - CommonRoad XML: the file's own obstacles are left out and a static 4.5 m x 1.8 m box is
   injected in the ego lane at the gap, at the given speed and friction: the run of ``swerve run
   FILE.xml --speed-kmh V --mu MU --no-file-obstacles --obstacle-at-m X --until-passed``
@@ -158,6 +160,8 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
     from swerve.scenarios.schema import Scenario
 
     sc = _scenario(source)  # parsed once (immutable), each point a copy of its tables
+    if not sc.obstacle:
+        raise ScenarioError(f"{sc.scenario.name}: no [[obstacle]] to place at the point's gap")
     name = sc.scenario.name + point
     d = sc.to_dict()
     d["ego"]["speed_kmh"] = speed_kmh
@@ -173,6 +177,17 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
     d["scenario"]["name"] = name
     case = case_from_scenario(Scenario.from_dict(d, name))
     return dataclasses.replace(case, stop_when_passed=case.tracks[0].id)
+
+
+def scenario_point_case(source: str, speed_kmh: float | None = None, gap_m: float | None = None,
+                        mu: float | None = None, *, keep_min_period: bool = False):
+    """:func:`point_case` with the scenario's own speed, first gap and friction where one is
+    not given: ``swerve run SCENARIO --until-passed [--speed-kmh V] [--gap-m X] [--mu MU]``,
+    the run of that sweep point."""
+    v0, mu0, gap0 = _base(source)
+    return point_case(source, v0 if speed_kmh is None else speed_kmh,
+                      gap0 if gap_m is None else gap_m, mu0 if mu is None else mu,
+                      keep_min_period=keep_min_period)
 
 
 def _row(speed_kmh: float, gap_m: float, mu: float, summary: dict | None,
@@ -369,5 +384,5 @@ def run_point(source: str, point: dict, design, plant: str | None, oracles: bool
 
 __all__ = ["MAX_VALUES", "OUTCOMES", "ROW_KEYS", "SETTLE_S", "XML_VEHICLE", "check_source",
            "default_mu", "design_for", "parse_values", "passing_case", "point_case", "run_duration",
-           "run_point",
+           "run_point", "scenario_point_case",
            "scenario_tables"]

@@ -42,3 +42,56 @@ def test_a_promised_stop_is_a_stop_on_the_mb_car(gap):
         assert s["outcome"] == "braked" and s["collisions"] == []
     else:
         assert s["outcome"] == "avoided"
+
+
+def test_max_abs_curvature_is_the_largest_on_the_stretch():
+    """The road's curvature is linear between its samples: the largest |kappa| on a stretch is
+    at an end or a sample, the largest of a dense sampling that includes them."""
+    import numpy as np
+
+    from swerve.road import ReferencePath
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        sk = np.sort(np.r_[0.0, rng.uniform(0.0, 300.0, 4), 300.0])
+        road = ReferencePath.from_curvature(sk, rng.uniform(-0.01, 0.01, sk.size), ds=0.5)
+        a, b = np.sort(rng.uniform(-20.0, 320.0, 2))
+        xs = np.r_[np.linspace(a, b, 2001), road.s[(road.s > a) & (road.s < b)]]
+        assert road.max_abs_curvature(a, b) == pytest.approx(
+            np.abs(road.curvature(xs)).max(), rel=1e-12, abs=1e-15)
+
+
+def test_the_planners_braking_holds_over_the_whole_stop_on_a_road_that_tightens():
+    """The deceleration the planner is told full braking gives (Supervisor._braking_ahead) is
+    what the brake request (the cornering limit at each point's curvature) gives at every
+    point of the stop it implies: on a straight that tightens into a 300 m bend within the
+    braking distance it is the bend's (6.33 m/s^2 at 90 km/h on mu 0.9), not the straight's
+    mu g; a car that brakes less than that anyway (6 m/s^2) keeps its own."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from swerve.planning import PlannerConfig
+    from swerve.road import ReferencePath
+    from swerve.sim.supervisor import Supervisor
+    from swerve.vehicle import COMPACT_SEDAN
+    from swerve.vehicle.actuator import BrakeParams
+
+    v, mu = 25.0, 0.9
+    cfg = PlannerConfig(mu=mu, T_min=1.25, T_r=0.2)
+    bend = ReferencePath.from_curvature([0.0, 20.0, 35.0, 400.0],
+                                        [0.0, 0.0, 1.0 / 300.0, 1.0 / 300.0])
+    for road, a_car, lowered in ((bend, np.inf, True), (bend, 6.0, False),
+                                 (ReferencePath.straight(400.0), np.inf, False)):
+        sup = SimpleNamespace(vehicle=COMPACT_SEDAN, config=cfg, road=road, a_brake_car=a_car)
+        a = Supervisor._braking_ahead(sup, v, 0.0, 0.0)
+        here = min(BrakeParams.cornering_limit(v, 0.0, mu, COMPACT_SEDAN), a_car)
+        xs = np.linspace(0.0, cfg.brake.stopping_distance(v, a), 400)
+        limits = [min(BrakeParams.cornering_limit(v, k, mu, COMPACT_SEDAN), a_car)
+                  for k in road.curvature(xs)]
+        assert a <= min(limits) + 1e-12  # held at every point of the stop
+        if lowered:
+            assert a < here - 2.0  # the bend ahead takes grip the straight here does not
+            assert a == pytest.approx(min(limits), rel=1e-9)  # and no more than the bend's
+        else:
+            assert a == here  # nothing ahead brakes less than here (or the car's own limit)

@@ -38,9 +38,8 @@ class EgoState:
     """Ego state at planning time: footprint centre line y, heading psi, curvature rho (eq. 16)."""
     # Ego state at planning time: speed v, lateral offset y and heading psi (relative to the
     # road) of the footprint centre line, path curvature rho, footprint, front-bumper station s,
-    # and a_brake: the deceleration full braking keeps up while it stops [m/s^2] (an AEB with
-    # ESC brakes less on a bend, BrakeParams.cornering_limit, at the sharpest curvature of the
-    # stop: the closed loop's Supervisor._braking_ahead); None = config.mu g. The predictions
+    # and a_brake: the deceleration full braking delivers now [m/s^2] (an AEB with ESC brakes
+    # less on a bend, BrakeParams.cornering_limit); None = config.mu g. The braking predictions
     # (last point to brake, brake-first, the impact speed of a Brake) use min(a_brake, mu g).
 
     v: float

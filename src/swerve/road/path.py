@@ -260,15 +260,6 @@ class ReferencePath:
         xp, yp, pp = self.pose(sa)
         return xp - ea * np.sin(pp), yp + ea * np.cos(pp)
 
-    def max_abs_curvature(self, s_from: float, s_to: float) -> float:
-        """Largest |curvature| over [s_from, s_to] (linear in the samples: at an end or at a
-        sample between them)."""
-        ends = np.abs(self.curvature(np.array([s_from, s_to], dtype=float)))
-        i = int(np.searchsorted(self._s, s_from, side="right"))
-        j = int(np.searchsorted(self._s, s_to, side="left"))
-        inner = np.abs(self._kappa[i:j]).max() if j > i else 0.0
-        return float(max(ends.max(), inner))
-
     def mean_curvature(self, s: object, window: float) -> np.ndarray | float:
         """Curvature averaged over ``window`` [m] centred on s: the heading change over it
         divided by its length (a kink between polyline pieces spreads over the window)."""

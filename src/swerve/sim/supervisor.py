@@ -226,27 +226,12 @@ class Supervisor:
                 raise LostControl(f"the ego car's course is {psi:.2f} rad off the road")
             rho = float(out[5]) / v
             rho_path = float(self.road.curvature_at(pr.s))  # the lane the brake keeps to
-        a_brake = self._braking_ahead(v, rho_path, pr.s)
+        # what full braking would deliver now on this path: the planner's braking predictions
+        # use the same cornering-limited deceleration the brake request below executes
+        a_brake = min(BrakeParams.cornering_limit(v, rho_path, self.config.mu, veh),
+                      self.a_brake_car)
         return EgoState(v=v, y=y, psi=psi, rho=rho, length=veh.length, width=veh.width,
                         s=s_front, a_brake=a_brake)
-
-    def _braking_ahead(self, v: float, rho_path: float, s: float) -> float:
-        """The deceleration full braking keeps up over its whole stop from road station s:
-        the cornering limit (what the brake request below executes, point by point) at the
-        sharpest curvature it meets while it stops (this path's here, the road's ahead) at
-        the current speed (which only falls), so that the planner's braking predictions bound
-        what the car does on a road that tightens. The stretch is the stop at that
-        deceleration, found twice (a lower deceleration stops longer)."""
-        veh, mu = self.vehicle, self.config.mu
-        k = abs(rho_path)
-        a = min(BrakeParams.cornering_limit(v, k, mu, veh), self.a_brake_car)
-        for _ in range(2):
-            if not a > 0.0:  # the bend takes all the grip: no braking at all
-                break
-            d = self.config.brake.stopping_distance(v, a) + veh.length
-            k = max(k, self.road.max_abs_curvature(s, s + d))
-            a = min(BrakeParams.cornering_limit(v, k, mu, veh), self.a_brake_car)
-        return a
 
     def _limits_at(self, s: float) -> RoadLimits:
         """The planner's road at road station s: the case's limits, with the road's curvature

@@ -236,10 +236,11 @@ def test_a_commonroad_file_refused_as_it_stands_gives_refused_rows(tmp_path):
 
 def test_commonroad_points_inject_the_obstacle_and_pass_it():
     assert default_mu(ZAM) == 0.9
-    near, far = run_group(ZAM, 60.0, 0.9, (40.0, 300.0))
+    near, far = run_group(ZAM, 60.0, 0.9, (40.0, 220.0))
     assert near["outcome"] == far["outcome"] == "avoided"
     assert near["obstacles_not_passed"] == far["obstacles_not_passed"] == 0
-    # 300 m is past the mapped road: the run still lasts until the car has passed it
+    # 220 m is past the mapped road (169 m ahead): the run still lasts until the car has
+    # passed it
     assert far["min_clearance_m"] < 1.0
 
 

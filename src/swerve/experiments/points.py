@@ -160,8 +160,6 @@ def point_case(source: str, speed_kmh: float, gap_m: float, mu: float, *,
     from swerve.scenarios.schema import Scenario
 
     sc = _scenario(source)  # parsed once (immutable), each point a copy of its tables
-    if not sc.obstacle:
-        raise ScenarioError(f"{sc.scenario.name}: no [[obstacle]] to place at the point's gap")
     name = sc.scenario.name + point
     d = sc.to_dict()
     d["ego"]["speed_kmh"] = speed_kmh

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from swerve.experiments.run import ROAD_BACK, case_from_scenario, run_case
@@ -78,3 +78,27 @@ def test_random_segment_roads_avoid_and_end_on_the_target_lane(k, lengths, gap):
     if run.summary["verdict"] == "avoid":
         assert run.summary["outcome"] == "avoided"
         assert run.summary["min_clearance_m"] > 0.0
+
+
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(k=st.floats(0.003, 0.007), bend_at=st.floats(5.0, 40.0), v_kmh=st.floats(80.0, 115.0),
+       gap=st.floats(22.0, 32.0))
+@example(k=0.006, bend_at=15.0, v_kmh=110.0, gap=30.0)  # predicted 23.3 m/s, hit at 23.9 before
+def test_a_brake_into_a_tightening_bend_hits_no_harder_than_it_predicted(k, bend_at, v_kmh, gap):
+    """A car too close to steer around, at the entry of a bend: the brake is held back to the
+    bend's cornering limit once the car is in it, so the Brake's predicted impact speed counts
+    that in (BrakeParams.stop_limit) and the contact is no harder."""
+    from swerve.sim.judge import IMPACT_TOL_MPS
+
+    segs = [{"length_m": bend_at, "curvature_1pm": 0.0}, {"length_m": 400.0, "curvature_1pm": k}]
+    try:
+        case = case_from_scenario(_scenario(segs, clothoid=min(20.0, bend_at),
+                                            ego={"speed_kmh": v_kmh},
+                                            obstacle=[{"x_m": gap}]))
+    except ScenarioError:
+        assume(False)  # a bend the road model refuses at that speed
+    s = run_case(case, oracles=False).summary
+    assume(s["verdict"] == "brake")
+    assert not any("predicted an impact" in w for w in s["warnings"])
+    if s["collisions"]:
+        assert s["collisions"][0]["relative_speed_mps"] <= s["impact_speed_mps"] + IMPACT_TOL_MPS

@@ -74,8 +74,9 @@ def test_an_undelivered_promise_is_said():
     from swerve.sim.clearance import Collision
     from swerve.sim.judge import CLEARANCE_TOL_M, IMPACT_TOL_MPS, _promise_warnings
 
+    braked_for = (types.SimpleNamespace(id=0),)  # the Brake's critical road user
     log = types.SimpleNamespace(config=types.SimpleNamespace(y_safe=0.3),
-                                events=[types.SimpleNamespace(t=1.0)])
+                                events=[types.SimpleNamespace(t=1.0, obstacles=braked_for)])
     assert _promise_warnings("avoided", log, 0.3 - 0.5 * CLEARANCE_TOL_M, 0.0, None, []) == []
     w = _promise_warnings("avoided", log, 0.3 - 2 * CLEARANCE_TOL_M, 0.0, None, [])
     assert len(w) == 1 and "closer than y_safe" in w[0]
@@ -90,6 +91,15 @@ def test_an_undelivered_promise_is_said():
     soft = [Collision(obstacle_id=0, t_s=2.0, kind="front",
                       relative_speed_mps=0.5 * IMPACT_TOL_MPS)]
     assert _promise_warnings("collision", log, 0.0, 0.0, brake, soft) == []
-    late = types.SimpleNamespace(config=log.config, events=[types.SimpleNamespace(t=2.5)])
+    # struck from behind by another road user first: the prediction (of the one braked for)
+    # is judged on its own contact, not on that one
+    rear = Collision(obstacle_id=7, t_s=1.5, kind="struck_from_behind",
+                     relative_speed_mps=20 * IMPACT_TOL_MPS)
+    assert _promise_warnings("collision", log, 0.0, 0.0, brake, [rear]) == []
+    assert _promise_warnings("collision", log, 0.0, 0.0, brake, [rear] + soft) == []
+    w = _promise_warnings("collision", log, 0.0, 0.0, brake, [rear] + hit)
+    assert len(w) == 1 and f"contact was at {2 * IMPACT_TOL_MPS:.1f} m/s" in w[0]
+    late = types.SimpleNamespace(config=log.config,
+                                 events=[types.SimpleNamespace(t=2.5, obstacles=braked_for)])
     w = _promise_warnings("collision", late, 0.0, 0.0, brake, soft)
     assert len(w) == 1 and "came before any plan" in w[0]

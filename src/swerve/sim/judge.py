@@ -440,8 +440,13 @@ def _promise_warnings(outcome: str, log, clearance, departure: float, last, hits
                    f"the edge; beyond {LEFT_ROAD_M:g} m the run is lost_control)")
     if isinstance(last, Brake) and hits:
         predicted = last.impact_speed_mps
-        hit = hits[0].relative_speed_mps
-        if predicted is not None and math.isfinite(predicted) and hit > predicted + IMPACT_TOL_MPS:
+        # the prediction is of the road user the Brake was for: its first contact with it
+        c = last.critical
+        oid = log.events[-1].obstacles[c].id if c is not None else hits[0].obstacle_id
+        own = [h for h in hits if h.obstacle_id == oid]
+        hit = own[0].relative_speed_mps if own else None
+        if (hit is not None and predicted is not None and math.isfinite(predicted)
+                and hit > predicted + IMPACT_TOL_MPS):
             out.append(f"the Brake predicted an impact at {predicted:.1f} m/s; the contact "
                        f"was at {hit:.1f} m/s")
     if hits:

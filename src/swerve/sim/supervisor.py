@@ -121,6 +121,7 @@ class Supervisor:
         self._brake_for = None  # the id of the road user the active brake is for
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
+        self._s_ref = None  # the CoG's station on the active plan's reference
         self.lost_control_at: float | None = None  # when the car spun (the run ends there)
         self.cog_at = (math.nan, math.nan, math.nan)  # the last (x, y) projected, its station
         self.road_now = case.limits  # the planner's road where the ego car is
@@ -211,7 +212,9 @@ class Supervisor:
             y, psi, rho = path.state(t - self.active.t)
             # the plan's curvature relative to the road it was planned on, on the road here
             rho += self.road_now.curvature - path.kappa
-            rho_path = rho
+            ref = self.active.reference  # the path the brake keeps to
+            self._s_ref = ref.project(out[0], out[1], self._s_ref).s
+            brake_path, s_brake = ref, self._s_ref
         else:
             off = veh.cog_to_centre
             fc = self.road.project(out[0] + off * math.cos(out[2]),
@@ -225,11 +228,14 @@ class Supervisor:
             if not abs(psi) < 0.5 * math.pi:  # across the road or backwards: no lateral state
                 raise LostControl(f"the ego car's course is {psi:.2f} rad off the road")
             rho = float(out[5]) / v
-            rho_path = float(self.road.curvature_at(pr.s))  # the lane the brake keeps to
-        # what full braking would deliver now on this path: the planner's braking predictions
-        # use the same cornering-limited deceleration the brake request below executes
-        a_brake = min(BrakeParams.cornering_limit(v, rho_path, self.config.mu, veh),
-                      self.a_brake_car)
+            brake_path, s_brake = self.road, pr.s  # the lane the brake keeps to
+        # what full braking would deliver from now on this path: the brake request below
+        # executes the cornering limit where the car is, at its speed there, so the planner's
+        # braking predictions (one constant deceleration) use the largest that limit allows
+        # all along the stop they predict (a bend ahead, reached slower)
+        cfg = self.config
+        a_brake = cfg.brake.stop_limit(brake_path, s_brake, v, cfg.mu, veh,
+                                       a_top=self.a_brake_car, lead_s=cfg.latency_s)
         return EgoState(v=v, y=y, psi=psi, rho=rho, length=veh.length, width=veh.width,
                         s=s_front, a_brake=a_brake)
 
@@ -265,6 +271,7 @@ class Supervisor:
         ev.reference = self._reference(ev.verdict, m, tau=t - ev.t)
         self.ctrl.set_path(ev.reference)
         self.active = ev
+        self._s_ref = None
 
     def _release(self, t: float, out) -> bool:
         """Braking is to the threat's speed, as the planner's braking predictions assume:

@@ -121,7 +121,7 @@ class Supervisor:
         self._brake_for = None  # the id of the road user the active brake is for
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
-        self._s_ref = None  # the CoG's station on the active plan's reference
+        self._ref_of, self._s_ref = None, None  # the brake's path, the CoG's station on it
         self.lost_control_at: float | None = None  # when the car spun (the run ends there)
         self.cog_at = (math.nan, math.nan, math.nan)  # the last (x, y) projected, its station
         self.road_now = case.limits  # the planner's road where the ego car is
@@ -212,9 +212,6 @@ class Supervisor:
             y, psi, rho = path.state(t - self.active.t)
             # the plan's curvature relative to the road it was planned on, on the road here
             rho += self.road_now.curvature - path.kappa
-            ref = self.active.reference  # the path the brake keeps to
-            self._s_ref = ref.project(out[0], out[1], self._s_ref).s
-            brake_path, s_brake = ref, self._s_ref
         else:
             off = veh.cog_to_centre
             fc = self.road.project(out[0] + off * math.cos(out[2]),
@@ -228,7 +225,7 @@ class Supervisor:
             if not abs(psi) < 0.5 * math.pi:  # across the road or backwards: no lateral state
                 raise LostControl(f"the ego car's course is {psi:.2f} rad off the road")
             rho = float(out[5]) / v
-            brake_path, s_brake = self.road, pr.s  # the lane the brake keeps to
+        brake_path, s_brake = self._brake_path(out)
         # what full braking would deliver from now on this path: the brake request below
         # executes the cornering limit where the car is, at its speed there, so the planner's
         # braking predictions (one constant deceleration) use the largest that limit allows
@@ -238,6 +235,16 @@ class Supervisor:
                                        a_top=self.a_brake_car, lead_s=cfg.latency_s)
         return EgoState(v=v, y=y, psi=psi, rho=rho, length=veh.length, width=veh.width,
                         s=s_front, a_brake=a_brake)
+
+    def _brake_path(self, out) -> tuple[ReferencePath, float]:
+        """The path the brake keeps to (the controller's: the lane, or the plan being
+        executed) and the CoG's station on it."""
+        path = getattr(self.ctrl, "path", None)
+        if not isinstance(path, ReferencePath):
+            return self.road, self._s_road
+        guess = self._s_ref if path is self._ref_of else None
+        self._ref_of, self._s_ref = path, path.project(out[0], out[1], guess).s
+        return path, self._s_ref
 
     def _limits_at(self, s: float) -> RoadLimits:
         """The planner's road at road station s: the case's limits, with the road's curvature
@@ -271,7 +278,6 @@ class Supervisor:
         ev.reference = self._reference(ev.verdict, m, tau=t - ev.t)
         self.ctrl.set_path(ev.reference)
         self.active = ev
-        self._s_ref = None
 
     def _release(self, t: float, out) -> bool:
         """Braking is to the threat's speed, as the planner's braking predictions assume:

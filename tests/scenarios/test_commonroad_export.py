@@ -411,6 +411,59 @@ def test_a_rotating_corner_is_resolved_to_the_contact_resolution(gap):
         assert abs(c["first_contact_s"] - 0.5) <= math.sqrt(2.0 * (RESOLUTION - gap) / r)
 
 
+@pytest.mark.parametrize(("length", "width"), [(2.785, 2.938), (0.5, 1.8), (4.5, 1.8)])
+@pytest.mark.parametrize("gap", [0.3, 2.0 * RESOLUTION, -0.5 * RESOLUTION])
+def test_a_box_as_wide_as_long_beside_the_car_is_judged_by_its_gap(length, width, gap):
+    """An obstacle at 0.4 rad moving beside the ego car, whose long side runs parallel to it at
+    ``gap``: contact exactly when the gap closes, whatever the box's proportions (the
+    drivability checker's own OBB merge is axis-aligned for a box at least as wide as long,
+    which declared a contact 1.1 m away)."""
+    o, v, L, W = 0.4, 7.2, 4.5, 1.8
+    ux, uy = math.cos(o), math.sin(o)
+    off = 0.5 * W + 0.5 * width + gap  # lateral distance of the centres
+    sc = CRScenario(dt=0.1)
+    shape = Rectangle(length, width)
+    pos = [np.array([-off * -uy + v * k * 0.1 * ux, -off * ux + v * k * 0.1 * uy])
+           for k in range(12)]
+    states = [CustomState(position=p, orientation=o, velocity=v, time_step=k)
+              for k, p in enumerate(pos)]
+    init = InitialState(position=pos[0], orientation=o, velocity=v, acceleration=0.0,
+                        yaw_rate=0.0, slip_angle=0.0, time_step=0)
+    sc.add_objects(DynamicObstacle(5, ObstacleType.CAR, shape, init,
+                                   TrajectoryPrediction(Trajectory(1, states[1:]), shape)))
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)
+    ego = EgoMotion(t, 15.0 * t * ux - 4.0 * ux, 15.0 * t * uy - 4.0 * uy, np.full_like(t, o),
+                    L, W)
+    c = check_collisions(sc, ego)
+    assert c["collision_free"] is (gap > 0.0)
+
+
+def test_the_swept_box_encloses_both_boxes():
+    import commonroad_dc.pycrcc as pycrcc
+
+    from swerve.scenarios.commonroad_export import _obb_sum
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        a, b = (pycrcc.RectOBB(*rng.uniform(0.2, 3.0, 2), rng.uniform(-4.0, 4.0),
+                               *rng.uniform(-5.0, 5.0, 2)) for _ in range(2))
+        m = _obb_sum(a, b)
+        mu = (math.cos(m.orientation()), math.sin(m.orientation()))
+        for box in (a, b):
+            bu = (math.cos(box.orientation()), math.sin(box.orientation()))
+            for su in (-1.0, 1.0):
+                for sv in (-1.0, 1.0):
+                    px = box.center()[0] + su * box.r_x() * bu[0] - sv * box.r_y() * bu[1]
+                    py = box.center()[1] + su * box.r_x() * bu[1] + sv * box.r_y() * bu[0]
+                    dx, dy = px - m.center()[0], py - m.center()[1]
+                    assert abs(dx * mu[0] + dy * mu[1]) <= m.r_x() + 1e-9
+                    assert abs(-dx * mu[1] + dy * mu[0]) <= m.r_y() + 1e-9
+    a = pycrcc.RectOBB(1.39, 1.47, 0.4, 3.0, 2.0)
+    m = _obb_sum(a, a)  # a box with itself is itself
+    assert (m.r_x(), m.r_y(), m.orientation()) == pytest.approx((1.39, 1.47, 0.4))
+    assert tuple(m.center()) == pytest.approx((3.0, 2.0))
+
+
 def test_uncertain_states_are_swept_conservatively():
     sc, pp = _cr_file("DEU_A9-3_1_T-1")
     obs = sc.dynamic_obstacles[0]

@@ -3,10 +3,13 @@ on the default plant, or the verdict is Brake."""
 
 import functools
 
+import numpy as np
 import pytest
 
 from swerve.experiments.run import case_from_scenario, run_case
+from swerve.planning import Avoid, Brake
 from swerve.scenarios.schema import Scenario
+from swerve.units import G
 
 
 def _case(kmh: float, gap: float, mu: float, error_aware: bool, controller: str | None = None):
@@ -54,12 +57,47 @@ def test_cpc_ff_plans_without_the_cpc_model():
     assert s["predicted_tracking_error_m"] is None
 
 
-def test_a_slide_is_a_warning():
-    from swerve.sim.judge import SLIP_LOST_DEG, _slip_warning
+def test_a_slide_is_a_warning_saying_when_and_whether_a_swerve_was_flown():
+    import types
 
-    assert _slip_warning(0.5 * SLIP_LOST_DEG) == []
-    (w,) = _slip_warning(28.5)
-    assert "28 deg" in w and "slid or spun" in w
+    from swerve.sim.judge import SLIP_LOST_DEG, _slip_warning
+    from swerve.sim.result import SimResult
+
+    t = np.arange(0.0, 3.0, 0.01)
+    beta = np.radians(np.where(t < 1.5, 0.2, 1.0) * np.minimum(t / 1.5, 1.0) * 28.0)
+    res = SimResult(arrays={"t": t, "beta": beta, "v": np.full_like(t, 30.0),
+                            "kappa": np.full_like(t, 0.003)})
+    calm = SimResult(arrays={**res.arrays, "beta": 0.5 * np.radians(SLIP_LOST_DEG) + 0 * t})
+    avoid = types.SimpleNamespace(verdict=Avoid.__new__(Avoid), t_effect=1.0)
+    swerved = types.SimpleNamespace(events=[avoid])
+    brake = types.SimpleNamespace(verdict=Brake.__new__(Brake), t_effect=0.5)
+    kept = types.SimpleNamespace(events=[brake])
+    assert _slip_warning(calm, kept, 0.3) == []
+    (w,) = _slip_warning(res, swerved, 0.3)
+    assert "28 deg" in w and "from 1.50 s" in w and "manoeuvre was not flown" in w
+    (w,) = _slip_warning(res, kept, 0.3)
+    share = 100.0 * 30.0 ** 2 * 0.003 / (0.3 * G)
+    assert "before any swerve" in w and "with the brake requested" in w
+    assert f"{share:.0f} % of mu g" in w
+    late = types.SimpleNamespace(events=[types.SimpleNamespace(verdict=avoid.verdict,
+                                                                t_effect=2.0)])
+    (w,) = _slip_warning(res, late, 0.3)  # the swerve came after the slide began
+    assert "before any swerve" in w and "brake" not in w
+
+
+def test_a_car_that_cannot_hold_its_lane_is_said_to_have_slid_before_any_swerve():
+    """124 km/h on a 300 m bend at mu 0.46 (86 % of mu g to corner): the default tracker
+    loses the car in its lane before the planner acts; the report says so, not that a
+    manoeuvre was flown badly."""
+    sc = Scenario.from_dict({
+        "scenario": {"name": "edge", "duration_s": 4.0},
+        "road": {"friction": 0.46, "left_limit_m": 5.25, "right_limit_m": -1.75,
+                 "curvature_1pm": -0.0033},
+        "ego": {"speed_kmh": 124.0}, "obstacle": [{"x_m": 200.0}]})
+    s = run_case(case_from_scenario(sc), oracles=False).summary
+    slid = [w for w in s["warnings"] if "side slip" in w]
+    assert s["peak_sideslip_deg"] > 10.0 and len(slid) == 1
+    assert "before any swerve" in slid[0] and "keeping its lane" in slid[0]
 
 
 def test_the_run_table_shows_the_margin(tmp_path):

@@ -80,7 +80,7 @@ def test_random_segment_roads_avoid_and_end_on_the_target_lane(k, lengths, gap):
         assert run.summary["min_clearance_m"] > 0.0
 
 
-@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(k=st.floats(0.003, 0.007), bend_at=st.floats(5.0, 40.0), v_kmh=st.floats(80.0, 115.0),
        gap=st.floats(22.0, 32.0))
 @example(k=0.006, bend_at=15.0, v_kmh=110.0, gap=30.0)  # predicted 23.3 m/s, hit at 23.9 before

@@ -17,7 +17,9 @@ against the CommonRoad scenario with commonroad-drivability-checker objects.
   through one ``CollisionChecker`` query. OBB sums over-approximate the swept area, so no contact
   is missed (a rotating corner leaves the sum of its end boxes by at most r dpsi^2 / 8 < 1e-5 m on
   a 10 ms step); an interval whose swept boxes touch is bisected, testing exact boxes at the ends
-  and smaller OBB sums between, until the boxes move less than ``RESOLUTION`` over it: contact is
+  and smaller OBB sums between (``_obb_sum``: in the first box's orientation, as the checker's
+  own merge is axis-aligned for a box as wide as long), until the boxes move less than
+  ``RESOLUTION`` over it: contact is
   then declared when they still touch (a gap below 1 mm may count as contact;
   ``contact_confirmed`` is False when no overlap of the exact boxes was seen). Obstacles that
   are not exact-state rectangles (uncertain states, other shapes, set-based predictions) are
@@ -275,6 +277,30 @@ def _ego_motion_bound(ego: EgoMotion, ta: float, tb: float) -> float:
     return math.hypot(xb - xa, yb - ya) + ego.radius * abs(pb - pa)
 
 
+def _obb_sum(a, b):
+    """One oriented box enclosing boxes a and b (pycrcc RectOBBs), in a's orientation: over a
+    log step a box turns little, so this is tight. (The drivability checker's own
+    ``RectOBB.merge`` is axis-aligned for a box at least as wide as long: a 2.8 x 2.9 m box at
+    0.4 rad came out 3.8 x 3.7 m, a contact 1.1 m away.)"""
+    o = a.orientation()
+    ux, uy = math.cos(o), math.sin(o)
+    lo_u = lo_v = math.inf
+    hi_u = hi_v = -math.inf
+    for box in (a, b):
+        (cx, cy), ob = box.center(), box.orientation()
+        bx, by = math.cos(ob), math.sin(ob)
+        for su in (-1.0, 1.0):
+            for sv in (-1.0, 1.0):
+                px = cx + su * box.r_x() * bx - sv * box.r_y() * by
+                py = cy + su * box.r_x() * by + sv * box.r_y() * bx
+                pu, pv = px * ux + py * uy, -px * uy + py * ux
+                lo_u, hi_u = min(lo_u, pu), max(hi_u, pu)
+                lo_v, hi_v = min(lo_v, pv), max(hi_v, pv)
+    mu_, mv = 0.5 * (lo_u + hi_u), 0.5 * (lo_v + hi_v)
+    return pycrcc.RectOBB(0.5 * (hi_u - lo_u), 0.5 * (hi_v - lo_v), o, mu_ * ux - mv * uy,
+                          mu_ * uy + mv * ux)
+
+
 def _first_contact(ego: EgoMotion, other_at, other_motion, ta: float, tb: float):
     """Contacts in [ta, tb] by bisection on OBB sums: (first time the boxes overlap or come
     within RESOLUTION, first time they are seen overlapping or None); None if neither."""
@@ -286,8 +312,8 @@ def _first_contact(ego: EgoMotion, other_at, other_motion, ta: float, tb: float)
         if ea.collide(oa):
             return (a if first is None else first), a
         eb, ob = ego.box(b), other_at(b)
-        swept_o = oa.merge(ob) if isinstance(oa, pycrcc.RectOBB) and oa is not ob else oa
-        if not ea.merge(eb).collide(swept_o):
+        swept_o = _obb_sum(oa, ob) if isinstance(oa, pycrcc.RectOBB) and oa is not ob else oa
+        if not _obb_sum(ea, eb).collide(swept_o):
             continue
         if _ego_motion_bound(ego, a, b) + other_motion(a, b) <= RESOLUTION:
             if eb.collide(ob):

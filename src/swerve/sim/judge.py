@@ -24,6 +24,7 @@ from swerve.scenarios.schema import Scenario
 from swerve.sim.clearance import collisions, densify, footprint_clearance, rectangles
 from swerve.sim.result import SimResult
 from swerve.sim.supervisor import PlanEvent, PlanningLog, planning_log
+from swerve.units import G
 
 SUMMARY_SCHEMA_VERSION = 2
 """Version of ``summary.json``'s layout (2: ``collisions``, ``ended_by``, ``oracles.agree``)."""
@@ -303,7 +304,7 @@ def _summary(case, res, design, vehicle, log, plant_name, tdesign, ego, clr, hit
                                else 1000.0 * log.latency_s),
         "planner_impl": "python" if log.config.kernels is None else "c",
         "warnings": (_start_warning(case.v0) + _map_warning(on_map, t)
-                     + _warnings(log, lat, needs) + _slip_warning(metrics.peak_beta_deg)
+                     + _warnings(log, lat, needs) + _slip_warning(res, log, sc.road.friction)
                      + _promise_warnings(outcome, log, clr.min_distance_m, departure, last,
                                          hits)),
         "vehicle": {"length_m": vehicle.length, "width_m": vehicle.width},
@@ -391,13 +392,31 @@ SLIP_LOST_DEG = 10.0
 speed; beyond 10 deg a driver no longer catches it)."""
 
 
-def _slip_warning(peak_beta_deg: float) -> list[str]:
-    """A warning when the car's side slip left its stable range, whatever the outcome."""
-    if not peak_beta_deg > SLIP_LOST_DEG:
+def _slip_warning(res: SimResult, log, mu: float) -> list[str]:
+    """A warning when the car's side slip left its stable range, whatever the outcome: from
+    when, and, if no swerve had taken effect by then, that it slid keeping its lane (with what
+    share of mu g the lane's curvature there needs at the car's speed)."""
+    beta = np.degrees(np.abs(res.beta))
+    over = np.flatnonzero(beta > SLIP_LOST_DEG)
+    if over.size == 0:
         return []
-    return [f"the car's side slip reached {peak_beta_deg:.0f} deg (beyond {SLIP_LOST_DEG:.0f} "
-            f"deg): it slid or spun, so the manoeuvre was not flown as planned even where it "
-            f"cleared every obstacle"]
+    i = int(over[0])
+    t_slip, peak = float(res.t[i]), float(beta.max())
+    head = (f"the car's side slip reached {peak:.0f} deg (beyond {SLIP_LOST_DEG:.0f} deg) "
+            f"from {t_slip:.2f} s")
+    swerved = [ev for ev in log.events if isinstance(getattr(ev, "verdict", None), Avoid)
+               and getattr(ev, "t_effect", None) is not None and ev.t_effect <= t_slip + 1e-9]
+    if swerved or not hasattr(res, "kappa"):
+        return [f"{head}: it slid or spun, so the manoeuvre was not flown as planned even where "
+                f"it cleared every obstacle"]
+    braking = any(isinstance(getattr(ev, "verdict", None), Brake)
+                  and getattr(ev, "t_effect", None) is not None and ev.t_effect <= t_slip + 1e-9
+                  for ev in log.events)
+    v, k = float(res.v[i]), float(res.kappa[i])
+    share = 100.0 * v * v * abs(k) / (mu * G)
+    return [f"{head}, before any swerve: it slid or spun keeping its lane"
+            f"{' with the brake requested' if braking else ''} (at {3.6 * v:.0f} km/h the "
+            f"lane's curvature there, {k:.4f} 1/m, needs {share:.0f} % of mu g on mu {mu:.2g})"]
 
 
 def _warnings(log, latencies_us, needs: list[tuple[PlanEvent, float]]) -> list[str]:

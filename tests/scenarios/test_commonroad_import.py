@@ -423,6 +423,17 @@ def test_no_lane_there_for_an_injected_obstacle():
         load_commonroad(ZAM, obstacles=[InjectedObstacle(40.0, "right")])
 
 
+def test_a_neighbour_lane_past_the_map_is_refused_naming_the_lane():
+    """Past the mapped road only the ego lane goes on (straight): an obstacle there in a
+    neighbour lane is refused naming the lane; in the ego lane it is placed."""
+    base = load_commonroad(DEU, obstacles=[InjectedObstacle(40.0)])
+    far = base.summary_extra["commonroad"]["map_ahead_m"] + 20.0
+    with pytest.raises(ScenarioError, match="in lane 'left': beyond the end of the map"):
+        load_commonroad(DEU, obstacles=[InjectedObstacle(far, "left")])
+    case = load_commonroad(DEU, obstacles=[InjectedObstacle(far)])
+    assert any(t.s0 == pytest.approx(far) for t in case.tracks)
+
+
 def test_friction_from_the_underground_unless_given():
     from commonroad.scenario.scenario import Environment, Location, Underground
 

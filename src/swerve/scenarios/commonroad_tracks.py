@@ -281,7 +281,8 @@ def _inject(scenario, net, chain, road: ReferencePath, s_front0: float, ob: Inje
                 host = ll
                 break
         if host is None:
-            raise ScenarioError(f"obstacle at_m {ob.at_m:g}: beyond the end of the map")
+            raise ScenarioError(f"obstacle at_m {ob.at_m:g} in lane {ob.lane!r}: beyond the end "
+                                f"of the map (only the ego lane goes on past it, straight)")
         nb = _neighbour(net, host, ob.lane)  # a chain lanelet runs the ego's way
         if nb is None:
             raise ScenarioError(f"obstacle lane {ob.lane!r}: no lane {ob.lane} of the ego lane "

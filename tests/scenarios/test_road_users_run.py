@@ -166,11 +166,14 @@ def test_last_point_trigger_waits_and_acts_before_the_last_point():
 
 @st.composite
 def _traffic(draw):
-    """An obstacle ahead in the ego lane and 1-3 cars in the adjacent lanes, behind, alongside
-    or ahead, slower or faster."""
+    """An obstacle ahead in the ego lane (a car, or a box as wide as long or wider: a crate, a
+    car across the lane) and 1-3 cars in the adjacent lanes, behind, alongside or ahead,
+    slower or faster."""
     speed = draw(st.floats(50.0, 120.0, **F))
+    length, width = draw(st.sampled_from([(4.5, 1.8), (2.0, 2.0), (0.5, 1.8), (1.8, 4.5)]))
     obs = [{"x_m": draw(st.floats(20.0, 70.0, **F)), "y_m": 0.0,
-            "speed_kmh": draw(st.sampled_from([0.0, draw(st.floats(0.0, 40.0, **F))]))}]
+            "speed_kmh": draw(st.sampled_from([0.0, draw(st.floats(0.0, 40.0, **F))])),
+            "length_m": length, "width_m": width}]
     for _ in range(draw(st.integers(1, 3))):
         x = draw(st.floats(-60.0, 40.0, **F))
         if -4.5 - 4.671 < x < 0.0:

@@ -255,8 +255,9 @@ class BrakeParams:
         """The constant deceleration [m/s^2] the braking predictions can count on from ``v`` at
         station ``s0`` of ``path`` (a :class:`~swerve.road.path.ReferencePath`), in this dead
         time (plus ``lead_s``) and jerk: :meth:`cornering_limit` here (at most ``a_top``), less
-        where a bend ahead holds the brake back (its stop nowhere faster than the brake's,
-        :func:`swerve.vehicle.cornering.stop_deceleration`)."""
+        where a bend ahead holds the brake back (:func:`swerve.vehicle.cornering.stop_deceleration`:
+        the predicted stop is then nowhere slower than the brake's, so its impact speeds bound
+        the executed ones)."""
         from swerve.vehicle.cornering import stop_deceleration  # numba: loaded when needed
 
         kappa = float(path.curvature_at(s0))

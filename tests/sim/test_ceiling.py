@@ -14,8 +14,9 @@ from typer.testing import CliRunner
 from swerve.cli import app
 from swerve.control.design import design_cpc
 from swerve.experiments.run import case_from_scenario, run_case
-from swerve.scenarios.schema import Scenario
+from swerve.scenarios.schema import Scenario, ScenarioError
 from swerve.sim.ceiling import U_MAX, U_TOL, trial, validated_ceiling
+from swerve.units import G
 from swerve.vehicle import COMPACT_SEDAN, ActuatorParams
 
 
@@ -57,6 +58,15 @@ def test_a_run_plans_within_its_car_s_ceiling():
     assert s["accel_ceiling_validated"]["plant"] == "commonroad-mb"
     assert s["peak_lateral_accel_g"] <= s["accel_ceiling"] * 0.5 + 0.02
     assert s["peak_sideslip_deg"] < 10.0
+    # a bend within the default budget (the scenario loads) but beyond this car's ceiling: the
+    # run is refused before it starts, naming the plant (it used to stop at the first plan)
+    k = 0.5 * (s["accel_ceiling"] + U_MAX) * 0.5 * G / 25.0 ** 2
+    bend = Scenario.from_dict({"scenario": {"name": "mb-low-mu-bend", "duration_s": 6.0},
+                               "road": {"friction": 0.5, "curvature_1pm": k},
+                               "obstacle": [{"x_m": 60.0}], "controller": {"name": "cpc"},
+                               "plant": {"model": "commonroad-mb"}})
+    with pytest.raises(ScenarioError, match="validated for the tracker on the commonroad-mb"):
+        run_case(case_from_scenario(bend), oracles=False)
     paper = Scenario.from_dict({"scenario": {"name": "paper-planner", "duration_s": 2.0},
                                 "planner": {"error_aware": False},
                                 "obstacle": [{"x_m": 60.0}]})

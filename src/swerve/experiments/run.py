@@ -24,6 +24,7 @@ from swerve.control.design.steering import curvature_lock_limit, curvature_rate_
 from swerve.control.trackers import DEFAULT_TRACKER, MODELLED, tracker, tracker_design
 from swerve.errors import ParameterError, PlantError
 from swerve.planning import PlannerConfig
+from swerve.planning.types import road_frame_violation
 from swerve.road import ReferencePath
 from swerve.runtime import single_threaded_blas
 from swerve.scenarios.case import (  # noqa: F401  (re-exported: the run's public names)
@@ -34,7 +35,7 @@ from swerve.scenarios.case import (  # noqa: F401  (re-exported: the run's publi
     road_path,
     tracks_of,
 )
-from swerve.scenarios.schema import Scenario
+from swerve.scenarios.schema import Scenario, ScenarioError
 from swerve.sim import simulate
 from swerve.sim.braking import braking_deceleration
 from swerve.sim.ceiling import U_MAX, validated_ceiling
@@ -127,6 +128,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     tdesign = tracker_design(name, design)
     plant_name = plant or sc.plant.model
     config, ceiling = _planner_config(sc, name, tdesign, plant_name, design.mu)
+    _check_road_budget(case, config, plant_name)
     config = _with_impl(config, planner_impl)
     duration = case.duration
     lane = _initial_reference(case, vehicle)
@@ -217,6 +219,18 @@ def _planner_config(sc: Scenario, name: str, tdesign, plant_name: str, mu: float
                            rho_lock=curvature_lock_limit(tdesign), latency_s=planner_latency(sc),
                            lateral_horizon_s=sc.planner.lateral_horizon_s)
     return config, ceiling
+
+
+def _check_road_budget(case: Case, config: PlannerConfig, plant_name: str) -> None:
+    """The case's road against the planner's budget on this car (the validated ceiling can be
+    below the default the scenario was loaded with): a ScenarioError before the run, not the
+    planner's refusal in the middle of it."""
+    lim = case.limits
+    why = road_frame_violation(*lim.curvature_range, lim.left, lim.right, case.v0, config.mu,
+                               accel_margin=config.accel_margin)
+    if why is not None:
+        raise ScenarioError(f"road: {why} (the ceiling validated for the tracker on the "
+                            f"{plant_name} plant: {config.accel_margin:.3g} mu g)")
 
 
 PLANNER_IMPLS = ("python", "c")

@@ -7,6 +7,7 @@ import tomllib
 import types
 import warnings
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -462,6 +463,29 @@ def test_the_swept_box_encloses_both_boxes():
     m = _obb_sum(a, a)  # a box with itself is itself
     assert (m.r_x(), m.r_y(), m.orientation()) == pytest.approx((1.39, 1.47, 0.4))
     assert tuple(m.center()) == pytest.approx((3.0, 2.0))
+
+
+def test_a_departure_well_inside_the_lanelets_is_said_to_be_the_checker_s_boundary():
+    """ZAM-Ramp's merging lanelet (4) starts inside the ego lane at x = 160 m: the checker's
+    road boundary closes a piece across the ego lane there. A car driving straight down its
+    lane meets it 4.3 m inside the lanelets' union, which the road verdict carries and the
+    report says; a car leaving over the true edge is 0 m inside."""
+    from swerve.report.key_numbers import INSIDE_LANELETS_M, _cr_off_road
+
+    path = Path(__file__).resolve().parent.parent / "data" / "commonroad" / "ZAM-Ramp-1_1-T-1.xml"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sc, _ = CommonRoadFileReader(str(path)).open()
+    t = np.arange(0.0, 0.5 + 1e-9, 0.01)
+    down = EgoMotion(t, 150.0 + 30.0 * t, np.full_like(t, 1.75), 0.0 * t, 4.671, 1.83)
+    road = check_road(sc, down)
+    assert road["on_road"] is False and road["inside_lanelets_m"] > 4.0
+    text = _cr_off_road({"commonroad": {"road": road}})
+    assert "inside the union of the lanelets" in text
+    off = EgoMotion(t, 100.0 + 30.0 * t, 1.0 - 12.0 * t, np.full_like(t, -0.38), 4.671, 1.83)
+    edge = check_road(sc, off)  # over the right edge of the ramp lane (y = -3.5 m)
+    assert edge["on_road"] is False and edge["inside_lanelets_m"] <= INSIDE_LANELETS_M
+    assert "inside the union" not in _cr_off_road({"commonroad": {"road": edge}})
 
 
 def test_uncertain_states_are_swept_conservatively():

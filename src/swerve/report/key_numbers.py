@@ -290,9 +290,21 @@ def _cr_collision(o: dict) -> str:
     return f"contact with{_obstacle(oid)}{_at(c.get('first_contact_s'))}"
 
 
+INSIDE_LANELETS_M = 0.05
+"""A footprint this far [m] inside the lanelets' union that the checker has off the road met a
+piece of the checker's road boundary across the lanes (see ``inside_lanelets_m``)."""
+
+
 def _cr_off_road(o: dict) -> str:
-    t = _num(_sub(_sub(o, "commonroad"), "road").get("first_departure_s"))
-    return "off the road" + ("" if t is None else f" from {t:.2f} s")
+    road = _sub(_sub(o, "commonroad"), "road")
+    t = _num(road.get("first_departure_s"))
+    text = "off the road" + ("" if t is None else f" from {t:.2f} s")
+    inside = _num(road.get("inside_lanelets_m"))
+    if inside is not None and inside > INSIDE_LANELETS_M:
+        text += (f" (there the footprint is {inside:.2f} m inside the union of the lanelets: "
+                 f"the checker's road boundary runs across the lanes, where the map's lanelet "
+                 f"topology is irregular)")
+    return text
 
 
 def _cr_problem(o: dict) -> str:

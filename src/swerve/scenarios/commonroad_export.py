@@ -444,10 +444,29 @@ def check_road(scenario, ego: EgoMotion) -> dict:
         "boundary_contact_s": contact,
         "contact_confirmed": confirmed,
         "not_enclosed_s": left,
+        "inside_lanelets_m": _inside_lanelets(scenario, ego, min(times)) if times else None,
         "method": (f"create_road_boundary_obstacle({BOUNDARY_METHOD}) against OBB-sum swept "
                    f"boxes; enclosure in create_road_polygons(whole_polygon) every "
                    f"{ego.h * 1e3:g} ms"),
     }
+
+
+def _inside_lanelets(scenario, ego: EgoMotion, t: float) -> float:
+    """How far [m] the ego footprint at ``t`` is inside the union of the scenario's lanelet
+    polygons (shapely; 0 if it is not inside): a cross-check of a departure the checker found.
+    A footprint well inside the lanelets that touches the checker's road boundary touches a
+    piece of it across the lanes (a lanelet end it closed where the map's topology is
+    irregular), not the road's edge."""
+    union = shapely.unary_union([ll.polygon.shapely_object
+                                 for ll in scenario.lanelet_network.lanelets])
+    x, y, yaw = ego.pose(t)
+    c, s_ = math.cos(yaw), math.sin(yaw)
+    hl, hw = 0.5 * ego.length, 0.5 * ego.width
+    foot = shapely.Polygon([(x + c * a - s_ * b, y + s_ * a + c * b)
+                            for a, b in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))])
+    if not union.contains(foot):
+        return 0.0
+    return float(foot.distance(union.boundary))
 
 
 def _check_frame(case: CommonRoadCase, ego: EgoMotion, run) -> None:
@@ -503,7 +522,8 @@ def _road_not_checked(t_end: float) -> dict:
     """check_road's answer for a run whose footprint was never wholly on the mapped road: no
     departure seen, because there was nothing to check (``checked`` False says so)."""
     return {"on_road": True, "first_departure_s": None, "boundary_contact_s": None,
-            "contact_confirmed": None, "not_enclosed_s": None, "checked": False,
+            "contact_confirmed": None, "not_enclosed_s": None, "inside_lanelets_m": None,
+            "checked": False,
             "method": "not checked: the ego rear never got onto the mapped road",
             "checked_from_s": t_end, "checked_until_s": t_end}
 

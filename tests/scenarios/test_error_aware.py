@@ -83,6 +83,12 @@ def test_a_slide_is_a_warning_saying_when_and_whether_a_swerve_was_flown():
                                                                 t_effect=2.0)])
     (w,) = _slip_warning(res, late, 0.3)  # the swerve came after the slide began
     assert "before any swerve" in w and "brake" not in w
+    # sliding from the first row (a start curve the settle could not hold); that row's
+    # projection reads the lane straight (before its first sample): the next rows' curvature
+    spun = SimResult(arrays={**res.arrays, "beta": np.radians(28.0) + 0 * t,
+                             "kappa": np.where(t > 0.0, 0.003, 0.0)})
+    (w,) = _slip_warning(spun, kept, 0.3)
+    assert "from the start (it did not settle" in w and f"{share:.0f} % of mu g" in w
 
 
 def test_a_car_that_cannot_hold_its_lane_is_said_to_have_slid_before_any_swerve():

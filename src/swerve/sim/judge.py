@@ -403,7 +403,8 @@ def _slip_warning(res: SimResult, log, mu: float) -> list[str]:
     i = int(over[0])
     t_slip, peak = float(res.t[i]), float(beta.max())
     head = (f"the car's side slip reached {peak:.0f} deg (beyond {SLIP_LOST_DEG:.0f} deg) "
-            f"from {t_slip:.2f} s")
+            + (f"from {t_slip:.2f} s" if i > 0 else "from the start (it did not settle into "
+               "steady cornering on the start curve)"))
     swerved = [ev for ev in log.events if isinstance(getattr(ev, "verdict", None), Avoid)
                and getattr(ev, "t_effect", None) is not None and ev.t_effect <= t_slip + 1e-9]
     if swerved or not hasattr(res, "kappa"):
@@ -412,7 +413,10 @@ def _slip_warning(res: SimResult, log, mu: float) -> list[str]:
     braking = any(isinstance(getattr(ev, "verdict", None), Brake)
                   and getattr(ev, "t_effect", None) is not None and ev.t_effect <= t_slip + 1e-9
                   for ev in log.events)
-    v, k = float(res.v[i]), float(res.kappa[i])
+    # the lane's curvature over the next 0.1 s (the first row's projection may fall just
+    # before the lane's first sample, where it reads straight)
+    v, near = float(res.v[i]), res.kappa[i:i + 11]
+    k = float(near[int(np.argmax(np.abs(near)))])
     share = 100.0 * v * v * abs(k) / (mu * G)
     return [f"{head}, before any swerve: it slid or spun keeping its lane"
             f"{' with the brake requested' if braking else ''} (at {3.6 * v:.0f} km/h the "

@@ -128,8 +128,7 @@ def run_case(case: Case, plant: str | None = None, *, static_only: bool = False,
     tdesign = tracker_design(name, design)
     plant_name = plant or sc.plant.model
     config, ceiling = _planner_config(sc, name, tdesign, plant_name, design.mu)
-    _check_road_budget(case, config, plant_name)
-    config = _with_impl(config, planner_impl)
+    config = _with_impl(_check_road_budget(case, config, plant_name), planner_impl)
     duration = case.duration
     lane = _initial_reference(case, vehicle)
     ctrl = tracker(name, tdesign)
@@ -221,16 +220,17 @@ def _planner_config(sc: Scenario, name: str, tdesign, plant_name: str, mu: float
     return config, ceiling
 
 
-def _check_road_budget(case: Case, config: PlannerConfig, plant_name: str) -> None:
-    """The case's road against the planner's budget on this car (the validated ceiling can be
-    below the default the scenario was loaded with): a ScenarioError before the run, not the
-    planner's refusal in the middle of it."""
+def _check_road_budget(case: Case, config: PlannerConfig, plant_name: str) -> PlannerConfig:
+    """``config``, once the case's road is checked against the planner's budget on this car
+    (the validated ceiling can be below the default the scenario was loaded with): a
+    ScenarioError before the run, not the planner's refusal in the middle of it."""
     lim = case.limits
     why = road_frame_violation(*lim.curvature_range, lim.left, lim.right, case.v0, config.mu,
                                accel_margin=config.accel_margin)
     if why is not None:
         raise ScenarioError(f"road: {why} (the ceiling validated for the tracker on the "
                             f"{plant_name} plant: {config.accel_margin:.3g} mu g)")
+    return config
 
 
 PLANNER_IMPLS = ("python", "c")

@@ -1,4 +1,4 @@
-"""BrakeParams.stop_limit: the constant deceleration the braking predictions count on when a
+"""stop_limit: the constant deceleration the braking predictions count on when a
 bend ahead holds the brake back, against an independent integration of what the brake does."""
 
 import math
@@ -12,8 +12,8 @@ from scipy.integrate import solve_ivp
 from swerve.road.path import ReferencePath
 from swerve.units import G
 from swerve.vehicle.actuator import BrakeParams, brake_state, brake_time_to
-from swerve.vehicle.cornering import STOP_DV
 from swerve.vehicle.params import COMPACT_SEDAN
+from swerve.vehicle.stopping import STOP_DV, stop_limit
 
 BRAKE = BrakeParams()
 VEH = COMPACT_SEDAN
@@ -78,16 +78,16 @@ def test_a_straight_road_and_a_constant_bend_keep_the_limit_where_the_car_is():
         path = _path([0.0, 600.0], [k, k])
         for v in (8.0, 25.0, 36.0):
             a0 = BrakeParams.cornering_limit(v, k, 0.9, VEH)
-            assert BRAKE.stop_limit(path, 50.0, v, 0.9, VEH) == a0
+            assert stop_limit(BRAKE, path, 50.0, v, 0.9, VEH) == a0
     path = _path([0.0, 600.0], [0.0, 0.0])
-    assert BRAKE.stop_limit(path, 50.0, 25.0, 0.9, VEH, a_top=6.5) == 6.5
+    assert stop_limit(BRAKE, path, 50.0, 25.0, 0.9, VEH, a_top=6.5) == 6.5
 
 
 def test_a_bend_ahead_lowers_it_and_the_prediction_is_no_faster_than_the_brake():
     # 110 km/h, mu 0.9, a 167 m radius from 35 m ahead (a 20 m clothoid into it)
     path = _path([0.0, 15.0, 35.0, 600.0], [0.0, 0.0, 0.006, 0.006])
     v0, mu = 30.56, 0.9
-    a = BRAKE.stop_limit(path, 0.0, v0, mu, VEH)
+    a = stop_limit(BRAKE, path, 0.0, v0, mu, VEH)
     assert 0.0 < a < mu * G
     # the model at a is nowhere slower than the executed stop (to the march's rounding and
     # the reference's), and 5 % more deceleration would be: the march takes each 10 ms
@@ -108,7 +108,7 @@ def test_the_prediction_is_never_faster_than_the_brake_on_random_bends(v0, mu, s
     path = _path([0.0, start, start + 30.0, start + 80.0, start + 110.0, 600.0],
                  [0.0, 0.0, k, k, k2, k2])
     a0 = BrakeParams.cornering_limit(v0, 0.0, mu, VEH)
-    a = BRAKE.stop_limit(path, 0.0, v0, mu, VEH, lead_s=lead)
+    a = stop_limit(BRAKE, path, 0.0, v0, mu, VEH, lead_s=lead)
     assert 0.0 <= a <= a0
     if a > 0.0:
         assert _slower_somewhere(path, v0, mu, a, a0, lead) <= STOP_DV + 2e-3
@@ -116,6 +116,6 @@ def test_the_prediction_is_never_faster_than_the_brake_on_random_bends(v0, mu, s
 
 def test_bad_input_is_refused_or_answered():
     path = _path([0.0, 600.0], [0.0, 0.0])
-    assert BRAKE.stop_limit(path, 1e4, 25.0, 0.9, VEH) == pytest.approx(0.9 * G)  # past the end
-    assert BRAKE.stop_limit(path, 0.0, 25.0, 0.9, VEH, a_top=0.0) == 0.0
-    assert math.isfinite(BRAKE.stop_limit(path, 0.0, 0.5, 0.9, VEH))
+    assert stop_limit(BRAKE, path, 1e4, 25.0, 0.9, VEH) == pytest.approx(0.9 * G)  # past the end
+    assert stop_limit(BRAKE, path, 0.0, 25.0, 0.9, VEH, a_top=0.0) == 0.0
+    assert math.isfinite(stop_limit(BRAKE, path, 0.0, 0.5, 0.9, VEH))

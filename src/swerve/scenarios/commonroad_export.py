@@ -70,6 +70,7 @@ except ImportError as e:  # pragma: no cover - the commonroad extra is missing
                       f"(pip install swerve[commonroad]): {e}") from None
 
 from swerve.errors import ParameterError
+from swerve.geometry import rectangle_corners, rectangles
 from swerve.scenarios.case import CommonRoadCase
 from swerve.scenarios.commonroad_build import (
     BUILT_SOURCE,
@@ -284,21 +285,12 @@ def _obb_sum(a, b):
     0.4 rad came out 3.8 x 3.7 m, a contact 1.1 m away.)"""
     o = a.orientation()
     ux, uy = math.cos(o), math.sin(o)
-    lo_u = lo_v = math.inf
-    hi_u = hi_v = -math.inf
-    for box in (a, b):
-        (cx, cy), ob = box.center(), box.orientation()
-        bx, by = math.cos(ob), math.sin(ob)
-        for su in (-1.0, 1.0):
-            for sv in (-1.0, 1.0):
-                px = cx + su * box.r_x() * bx - sv * box.r_y() * by
-                py = cy + su * box.r_x() * by + sv * box.r_y() * bx
-                pu, pv = px * ux + py * uy, -px * uy + py * ux
-                lo_u, hi_u = min(lo_u, pu), max(hi_u, pu)
-                lo_v, hi_v = min(lo_v, pv), max(hi_v, pv)
-    mu_, mv = 0.5 * (lo_u + hi_u), 0.5 * (lo_v + hi_v)
-    return pycrcc.RectOBB(0.5 * (hi_u - lo_u), 0.5 * (hi_v - lo_v), o, mu_ * ux - mv * uy,
-                          mu_ * uy + mv * ux)
+    pts = np.concatenate([rectangle_corners(*box.center(), box.orientation(), 2.0 * box.r_x(),
+                                            2.0 * box.r_y())[0] for box in (a, b)])
+    pu, pv = pts @ np.array([ux, uy]), pts @ np.array([-uy, ux])
+    mu_, mv = 0.5 * (pu.min() + pu.max()), 0.5 * (pv.min() + pv.max())
+    return pycrcc.RectOBB(0.5 * float(pu.max() - pu.min()), 0.5 * float(pv.max() - pv.min()), o,
+                          float(mu_ * ux - mv * uy), float(mu_ * uy + mv * ux))
 
 
 def _first_contact(ego: EgoMotion, other_at, other_motion, ta: float, tb: float):
@@ -459,11 +451,7 @@ def _inside_lanelets(scenario, ego: EgoMotion, t: float) -> float:
     irregular), not the road's edge."""
     union = shapely.unary_union([ll.polygon.shapely_object
                                  for ll in scenario.lanelet_network.lanelets])
-    x, y, yaw = ego.pose(t)
-    c, s_ = math.cos(yaw), math.sin(yaw)
-    hl, hw = 0.5 * ego.length, 0.5 * ego.width
-    foot = shapely.Polygon([(x + c * a - s_ * b, y + s_ * a + c * b)
-                            for a, b in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))])
+    foot = rectangles(*ego.pose(t), ego.length, ego.width)[0]
     if not union.contains(foot):
         return 0.0
     return float(foot.distance(union.boundary))

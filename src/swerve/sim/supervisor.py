@@ -41,6 +41,7 @@ from swerve.planning.types import CURVATURE_WINDOW_M
 from swerve.road import ReferencePath
 from swerve.scenarios.case import Case
 from swerve.vehicle.actuator import BrakeParams
+from swerve.vehicle.stopping import stop_limit
 
 BACK = 2.0
 """A new reference starts this far [m] behind the CoG (straight, so the CoG projects on it)."""
@@ -121,7 +122,6 @@ class Supervisor:
         self._brake_for = None  # the id of the road user the active brake is for
         self.active: PlanEvent | None = None  # the Avoid being executed
         self._s_road = None
-        self._ref_of, self._s_ref = None, None  # the brake's path, the CoG's station on it
         self.lost_control_at: float | None = None  # when the car spun (the run ends there)
         self.cog_at = (math.nan, math.nan, math.nan)  # the last (x, y) projected, its station
         self.road_now = case.limits  # the planner's road where the ego car is
@@ -195,7 +195,7 @@ class Supervisor:
             return f"last point to steer ({ls:.1f} m)"
         return None
 
-    def _ego_state(self, t: float, out) -> EgoState:
+    def _ego_state(self, t: float, out, m) -> EgoState:
         """Ego at its front-bumper station: the measured lateral state (footprint centre line
         offset, heading relative to the road, path curvature r / v) until a plan is executed;
         then the executed reference's, from which a re-plan continues (the previewed
@@ -225,26 +225,17 @@ class Supervisor:
             if not abs(psi) < 0.5 * math.pi:  # across the road or backwards: no lateral state
                 raise LostControl(f"the ego car's course is {psi:.2f} rad off the road")
             rho = float(out[5]) / v
-        brake_path, s_brake = self._brake_path(out)
-        # what full braking would deliver from now on this path: the brake request below
-        # executes the cornering limit where the car is, at its speed there, so the planner's
-        # braking predictions (one constant deceleration) use the largest that limit allows
-        # all along the stop they predict (a bend ahead, reached slower)
+        # what full braking would deliver from now on the path the brake keeps to (the
+        # controller's: the lane, or the plan being executed; m.s is the CoG's station on it):
+        # the brake request below executes the cornering limit where the car is, at its speed
+        # there, so the planner's braking predictions (one constant deceleration) use the
+        # largest that limit allows all along the stop they predict (a bend ahead, reached
+        # slower)
         cfg = self.config
-        a_brake = cfg.brake.stop_limit(brake_path, s_brake, v, cfg.mu, veh,
-                                       a_top=self.a_brake_car, lead_s=cfg.latency_s)
+        a_brake = stop_limit(cfg.brake, self.ctrl.path, m.s, v, cfg.mu, veh,
+                             a_top=self.a_brake_car, lead_s=cfg.latency_s)
         return EgoState(v=v, y=y, psi=psi, rho=rho, length=veh.length, width=veh.width,
                         s=s_front, a_brake=a_brake)
-
-    def _brake_path(self, out) -> tuple[ReferencePath, float]:
-        """The path the brake keeps to (the controller's: the lane, or the plan being
-        executed) and the CoG's station on it."""
-        path = getattr(self.ctrl, "path", None)
-        if not isinstance(path, ReferencePath):
-            return self.road, self._s_road
-        guess = self._s_ref if path is self._ref_of else None
-        self._ref_of, self._s_ref = path, path.project(out[0], out[1], guess).s
-        return path, self._s_ref
 
     def _limits_at(self, s: float) -> RoadLimits:
         """The planner's road at road station s: the case's limits, with the road's curvature
@@ -279,7 +270,7 @@ class Supervisor:
         self.ctrl.set_path(ev.reference)
         self.active = ev
 
-    def _release(self, t: float, out) -> bool:
+    def _release(self, t: float, out, m) -> bool:
         """Braking is to the threat's speed, as the planner's braking predictions assume:
         every ``RELEASE_CHECK_S`` under braking the planner looks again, and when nothing is a
         threat any more (the ego car is down to the speed of every slower road user on its
@@ -287,7 +278,7 @@ class Supervisor:
         if t < self._t_release_check + RELEASE_CHECK_S - 1e-9:
             return False
         self._t_release_check = t
-        ego = self._ego_state(t, out)
+        ego = self._ego_state(t, out, m)
         obs = self._obstacles(t, ego)
         for tr in self.tracks:  # down to the speed of what it braked for, even once that is
             # behind it (passed through after a contact: then it stops)
@@ -317,11 +308,11 @@ class Supervisor:
             return self._brake(m)
 
     def _decide(self, t: float, out, m) -> float:
-        if self.braking and not self._release(t, out):
+        if self.braking and not self._release(t, out, m):
             return self._brake(m)
         if not any(t >= tr.detected_at for tr in self.tracks):
             return 0.0
-        ego = self._ego_state(t, out)
+        ego = self._ego_state(t, out, m)
         while self._pending and self._pending[0].t + self.latency_s <= t + 1e-9:
             self._apply(self._pending.pop(0), t, m)  # a plan asked for latency_s ago
             if self.braking:

@@ -250,25 +250,6 @@ class BrakeParams:
         return cornering_limit(float(a_y), float(a_max), float(mu), float(g),
                                float(vehicle.l_f), float(vehicle.l_r), float(vehicle.h_cg))
 
-    def stop_limit(self, path, s0: float, v: float, mu: float, vehicle, a_top: float = math.inf,
-                   lead_s: float = 0.0, reserve: float = 2.0, g: float = G) -> float:
-        """The constant deceleration [m/s^2] the braking predictions can count on from ``v`` at
-        station ``s0`` of ``path`` (a :class:`~swerve.road.path.ReferencePath`), in this dead
-        time (plus ``lead_s``) and jerk: :meth:`cornering_limit` here (at most ``a_top``), less
-        where a bend ahead holds the brake back (:func:`swerve.vehicle.cornering.stop_deceleration`:
-        the predicted stop is then nowhere slower than the brake's, so its impact speeds bound
-        the executed ones)."""
-        from swerve.vehicle.cornering import stop_deceleration  # numba: loaded when needed
-
-        kappa = float(path.curvature_at(s0))
-        a0 = min(float(a_top), self.cornering_limit(v, kappa, mu, vehicle, reserve, g))
-        if a0 <= 0.0:
-            return 0.0
-        return float(stop_deceleration(path.s, path.kappa, float(s0), float(v), a0, float(mu),
-                                       float(g), float(vehicle.l_f), float(vehicle.l_r),
-                                       float(vehicle.h_cg), float(reserve),
-                                       self.delay_s + float(lead_s), self.jerk_mps3))
-
     def stopping_distance(self, v: float, a_max: float) -> float:
         """Distance [m] to stop from ``v`` with the delay and jerk ramp, then ``a_max``
         (:func:`brake_state` at :func:`brake_time_to` standstill)."""

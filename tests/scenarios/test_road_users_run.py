@@ -150,7 +150,8 @@ def test_trigger_option_is_checked():
 
 def test_last_point_trigger_waits_and_acts_before_the_last_point():
     """Detection at 80 m, 90 km/h: with ``last-point`` the car drives on until the last point
-    to brake (the larger of the two) is about to pass, then plans; it still avoids."""
+    to brake with y_safe left (the larger of the two) is about to pass, then plans; it still
+    avoids."""
     obs = [{"x_m": 80.0, "y_m": 0.0}]
     det = _run(_scenario(obs, duration=6.0))
     late = _run(_scenario(obs, duration=6.0, trigger="last-point"))
@@ -159,9 +160,10 @@ def test_last_point_trigger_waits_and_acts_before_the_last_point():
     assert det["ttc_s"] > late["ttc_s"]  # the first plan came later
     gap_at_plan = late["ttc_s"] * 25.0
     step = 25.0 * 0.01  # one control step at 90 km/h
-    # it acts at the step after which the last point would be passed: the last point lies
-    # within the one step the plan takes to take effect
-    assert gap_at_plan - step - 1e-6 <= max(lb, ls) < gap_at_plan + 1e-6
+    # it acts at the step after which the last point would be passed: the last point (to
+    # brake: y_safe short of the obstacle) lies within the one step the plan takes to take
+    # effect
+    assert gap_at_plan - step - 1e-6 <= max(lb + 0.3, ls) < gap_at_plan + 1e-6
 
 
 @st.composite

@@ -2,13 +2,17 @@
 is a stop, on the built-in plant and on the CommonRoad MB car."""
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from swerve.experiments.run import case_from_scenario, make_plant, run_case
 from swerve.scenarios.schema import Scenario
 from swerve.sim.braking import braking_deceleration, measured_stop_distance, model_stop_distance
+from swerve.sim.judge import IMPACT_TOL_MPS
 from swerve.vehicle import ActuatorParams, get_preset
 
 VEH = get_preset("compact-sedan")
+F = dict(allow_nan=False, allow_infinity=False)
 
 
 def test_the_built_in_plant_brakes_as_the_planner_models():
@@ -42,3 +46,58 @@ def test_a_promised_stop_is_a_stop_on_the_mb_car(gap):
         assert s["outcome"] == "braked" and s["collisions"] == []
     else:
         assert s["outcome"] == "avoided"
+
+
+@st.composite
+def _last_point_brake(draw):
+    """One lane, nowhere to swerve: a stopped or slower car ahead in it, on a straight road or
+    a constant bend that takes up to half the grip (radius 100 m or more: on tighter bends the
+    gap between the two cars' inner corners is less than the gap along the road, which the
+    planner's small-offset frame brakes for: 6 cm less on a 27 m radius), at 20-130 km/h on
+    mu 0.3-1; the car acts at the last point (a Brake)."""
+    v = draw(st.floats(20.0, 130.0, **F))
+    mu = draw(st.floats(0.3, 1.0, **F))
+    road = {"friction": mu, "left_limit_m": 1.75, "right_limit_m": -1.75}
+    if draw(st.booleans()):
+        k = draw(st.floats(-0.5, 0.5, **F)) * mu * 9.81 / (v / 3.6) ** 2
+        road["curvature_1pm"] = min(max(k, -0.01), 0.01)
+    vo = draw(st.sampled_from([0.0, draw(st.floats(0.0, 0.7, **F)) * v]))
+    stop = (v / 3.6) ** 2 / (2.0 * mu * 9.81)
+    gap = 1.5 * stop + v / 3.6 + 10.0  # detected well before the last point
+    duration = 4.0 + gap / ((v - vo) / 3.6) + 1.2 * v / 3.6 / (mu * 9.81)  # reaches it
+    return {"scenario": {"name": "last-point-brake", "duration_s": duration}, "road": road,
+            "ego": {"speed_kmh": v}, "obstacle": [{"x_m": gap, "y_m": 0.0, "speed_kmh": vo}],
+            "planner": {"trigger": "last-point"}}
+
+
+def _last_point_run(d, plant):
+    s = run_case(case_from_scenario(Scenario.from_dict(d)), plant, oracles=False).summary
+    assert s["verdict"] == "brake", s
+    return s
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_last_point_brake())
+def test_a_last_point_brake_stops_y_safe_short_on_the_built_in_car(d):
+    """The last-point trigger brakes with y_safe of the gap left (what brake-first keeps, and
+    a swerve's clearance): a Brake that predicts no impact stops at least y_safe short, less
+    the travel of one 10 ms control step (the brake request's time resolution). At the bare
+    last point it stopped within millimetres."""
+    s = _last_point_run(d, "single-track")
+    if s["impact_speed_mps"] == 0.0:
+        v = d["ego"]["speed_kmh"] / 3.6
+        assert s["collisions"] == [] and s["outcome"] == "braked", s
+        assert s["min_clearance_m"] >= 0.3 - v * 0.01, s["min_clearance_m"]
+
+
+@settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_last_point_brake())
+def test_a_last_point_brake_predicted_to_stop_stops_on_the_mb_car(d):
+    """On the MB car, whose brake is the planner's model calibrated from 90 km/h (within 3 %
+    of its own stops from 18-130 km/h): a last-point Brake that predicts no impact has no
+    contact harder than ``IMPACT_TOL_MPS`` (the y_safe it keeps covers the brake's few
+    centimetres longer stop; at the bare last point it touched at 1-2 m/s)."""
+    s = _last_point_run(d, "commonroad-mb")
+    if s["impact_speed_mps"] == 0.0:
+        assert all(c["relative_speed_mps"] <= IMPACT_TOL_MPS for c in s["collisions"]), s
+        assert not any("the Brake predicted" in w for w in s["warnings"]), s["warnings"]

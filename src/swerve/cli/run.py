@@ -70,7 +70,8 @@ def run(
     keep_min_period: KeepMinPeriodOption = False,
     trigger: Annotated[str | None, typer.Option(
         help="When to act: detection (plan when a threat is first seen; TOML default) or "
-             "last-point (act when the last point to brake or steer is about to pass; "
+             "last-point (act when the last point to brake, y_safe short, or to steer is "
+             "about to pass; "
              "CommonRoad default).")] = None,
     controller: ControllerOption = None,
     error_aware: ErrorAwareOption = None,

@@ -19,6 +19,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from swerve.errors import ScenarioError
 from swerve.planning.obstacles import MotionChange, ObstacleTrack
 from swerve.planning.types import RoadLimits, road_frame_violation
@@ -133,11 +135,42 @@ def tracks_of(sc: Scenario) -> list[ObstacleTrack]:
     return out
 
 
+ROAD_AHEAD = 250.0
+"""A TOML road runs this far [m] beyond where the car can get in the run ..."""
+ROAD_AHEAD_MIN = 20.0
+"""... but no further than it turns through LAP_SHARE of a full turn, if that leaves this much
+[m] beyond the car's reach: a road that comes back on itself (a circle's laps) has no Frenet
+frame, and the drivability checker's road polygon of it is invalid (on a 25 m radius at 20
+km/h it found the car off the road from the start)."""
+LAP_SHARE = 0.9
+
+
+def _road_length(reach: float, s_k, k_k) -> float:
+    """Length [m] of a TOML road from its start, ROAD_BACK behind the bumper, whose car gets
+    ``reach`` m along it in the run; (s_k, k_k): its curvature knots from the bumper."""
+    s = np.concatenate([[0.0], ROAD_BACK + np.asarray(s_k, dtype=float)])
+    k = np.concatenate([[k_k[0]], np.asarray(k_k, dtype=float)])
+    end = reach + ROAD_AHEAD
+    if s[-1] < end:  # the last curvature on to the end
+        s, k = np.append(s, end), np.append(k, k[-1])
+    ds = np.diff(s)
+    turn = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * ds)])  # heading change
+    over = np.nonzero(np.abs(turn) >= LAP_SHARE * 2.0 * math.pi)[0]
+    if over.size == 0:
+        return end
+    # where the heading change reaches the share (linear in each knot interval: near enough)
+    j = int(over[0])
+    f = (LAP_SHARE * 2.0 * math.pi - abs(turn[j - 1])) / max(abs(turn[j]) - abs(turn[j - 1]),
+                                                             1e-12)
+    s_lap = s[j - 1] + f * ds[j - 1]
+    return max(min(end, s_lap), reach + ROAD_AHEAD_MIN)
+
+
 def case_from_scenario(sc: Scenario) -> Case:
     """The case of a TOML scenario: its road from ROAD_BACK m behind the bumper, of constant
     curvature or of ``[[road.segment]]``s joined by clothoids."""
-    length = ROAD_BACK + sc.v0 * sc.scenario.duration_s + 250.0
     s_k, k_k = sc.road.curvature_knots()
+    length = _road_length(ROAD_BACK + sc.v0 * sc.scenario.duration_s, s_k, k_k)
     k0 = k_k[0]
     constant = all(k == k0 for k in k_k)
     if constant:
@@ -149,6 +182,11 @@ def case_from_scenario(sc: Scenario) -> Case:
         if s_k[-1] < length:
             s_k.append(length)
             k_k.append(k_k[-1])
+        elif s_k[-1] > length:  # cut where it would come back on itself
+            k_end = float(np.interp(length, s_k, k_k))
+            keep = [i for i, si in enumerate(s_k) if si < length]
+            s_k = [s_k[i] for i in keep] + [length]
+            k_k = [k_k[i] for i in keep] + [k_end]
         road = road_path(k0, length, knots=(s_k, k_k))
     lo, hi = min(k_k), max(k_k)
     why = road_frame_violation(lo, hi, sc.road.left_limit_m, sc.road.right_limit_m, sc.v0,

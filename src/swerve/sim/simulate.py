@@ -103,7 +103,8 @@ def simulate(
     pa = (path.s, path.x, path.y, path.psi, path.kappa)
     m = Measurement()
     out = plant.out
-    i_seg = -1
+    i_seg = 0  # the car starts at the path's start: projections follow it from there (not
+    # a global search, which on a path that comes back on itself may pick a later lap)
     bias = sensor.yaw_rate_bias
     last = n
     failure = None

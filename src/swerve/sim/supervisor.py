@@ -121,7 +121,9 @@ class Supervisor:
         self._t_release_check = -math.inf
         self._brake_for = None  # the id of the road user the active brake is for
         self.active: PlanEvent | None = None  # the Avoid being executed
-        self._s_road = None
+        # the CoG's road station, each projection's start (a road that comes back on itself,
+        # a circle's laps, is then followed lap by lap): at first, where the car starts
+        self._s_road = case.s_front0 - vehicle.cog_to_front
         self.lost_control_at: float | None = None  # when the car spun (the run ends there)
         self.cog_at = (math.nan, math.nan, math.nan)  # the last (x, y) projected, its station
         self.road_now = case.limits  # the planner's road where the ego car is
@@ -173,10 +175,14 @@ class Supervisor:
 
     def _watch(self, ego: EgoState, obs: list[Obstacle]) -> str | None:
         """The last-point trigger: why to act now, or None to keep watching. Acts when the last
-        point to brake (to the obstacle's speed if it moves the same way) or to steer would be
+        point to brake (to the obstacle's speed if it moves the same way) with ``y_safe`` of
+        the gap left, or the last point to steer (whose swerve clears by ``y_safe``), would be
         passed by the next control step, where a plan would come too late (the last points hold
         the planner latency and the T_r preview); at once when it is already passed (a cut-in
-        seen late) or the obstacle cannot be braked to (oncoming)."""
+        seen late) or the obstacle cannot be braked to (oncoming). The brake's y_safe is the
+        margin brake-first keeps, and the swerve's: without it a Brake at the last point to
+        brake stops within millimetres on the planner's own model, and touches on a car that
+        brakes a few centimetres longer than the model (a 1-2 m/s contact on the MB plant)."""
         if not obs:
             return None
         v, _ = plan_with_margin(lambda cfg: plan(ego, self.road_now, obs, cfg), self.config,
@@ -189,8 +195,8 @@ class Supervisor:
         if lb is None:
             return "last point: an obstacle it cannot brake to"
         ls = v.last_point_to_steer_m
-        if gap <= lb:
-            return f"last point to brake ({lb:.1f} m)"
+        if gap <= lb + self.config.y_safe:
+            return f"last point to brake ({lb:.1f} m, and y_safe {self.config.y_safe:g} m)"
         if ls is not None and gap <= ls:
             return f"last point to steer ({ls:.1f} m)"
         return None

@@ -52,8 +52,7 @@ STRICT = ("-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototyp
           "-Wdouble-promotion", "-Wcast-qual", "-Wundef", "-Wvla")
 """Warnings beyond the contract's, kept clean too (not -Wfloat-equal: the kernels compare
 floats exactly on purpose, x == x for NaN, w == 0 for a constant row)."""
-LIBM = {"floor", "ceil", "fabs", "sqrt", "sin", "cos", "sincos", "asin", "acos", "atan2", "hypot",
-        "tanh", "atanh", "log1p"}  # <math.h> (C99)
+LIBM = {"floor", "ceil", "fabs", "sqrt", "sin", "cos", "sincos", "asin", "acos", "atan2", "hypot"}
 MEM = {"memcpy", "memset"}
 N_PLANS = 10_000
 UNSET = -7.25e77
@@ -233,9 +232,6 @@ def _variant(rng, ego, road, obstacles, cfg):
     if u[6] < 0.2:  # a cornering-limited brake, or none at all
         ego = dataclasses.replace(ego, a_brake=float(rng.uniform(0.0, 9.0)) if u[6] < 0.18
                                   else 0.0)
-        if u[6] < 0.12:  # ... that rises as the car slows on its bend
-            ego = dataclasses.replace(ego, a_brake_rise=float(rng.uniform(0.0, 0.05))
-                                      if u[6] < 0.11 else 100.0)
     if u[7] < 0.03:  # below walking pace: no swerve
         ego = dataclasses.replace(ego, v=float(rng.uniform(0.5, 1.6)))
     if u[9] < 0.1 and obstacles:  # one obstacle at exactly the ego's speed (dv = 0) ...

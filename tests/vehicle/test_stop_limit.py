@@ -1,6 +1,5 @@
-"""stop_limit: the deceleration the braking predictions count on when a bend holds the brake
-back (a constant a after the jerk ramp, rising by b (v_r^2 - v^2) as the car slows), against
-an independent integration of what the brake does."""
+"""stop_limit: the constant deceleration the braking predictions count on when a
+bend ahead holds the brake back, against an independent integration of what the brake does."""
 
 import math
 
@@ -13,7 +12,6 @@ from scipy.integrate import solve_ivp
 from swerve.road.path import ReferencePath
 from swerve.units import G
 from swerve.vehicle.actuator import BrakeParams, brake_state, brake_time_to
-from swerve.vehicle.kernels import rise_state
 from swerve.vehicle.params import COMPACT_SEDAN
 from swerve.vehicle.stopping import STOP_DV, stop_limit
 
@@ -56,77 +54,47 @@ def _executed(path, v0, mu, a_top, lead=0.0):
     return np.array(xs), np.maximum(np.array(vs), 0.0)
 
 
-def _model_state(t, v0, a, b, d, J, a_cap):
-    """(distance, speed) of the planner's model stop t after the request: brake_state up to
-    the ramp's end, then rise_state (the deceleration a + b (v_r^2 - v^2), up to a_cap)."""
-    t_r = d + a / J
-    if b == 0.0 or t <= t_r or 0.5 * J * (a / J) ** 2 >= v0:
-        return brake_state(t, v0, a, d, J)
-    x_r, v_r = brake_state(t_r, v0, a, d, J)
-    x2, v2 = rise_state(t - t_r, v_r, a, b, a_cap)
-    return x_r + x2, v2
-
-
-def _model_speed(x, v0, a, b, lead, a_cap):
-    """Speed at distance x of the planner's model stop (a, b) (by bisection on the time)."""
+def _model_speed(x, v0, a, lead=0.0):
+    """Speed at distance x of the planner's model stop at a (brake_state, by bisection)."""
     d, J = BRAKE.delay_s + lead, BRAKE.jerk_mps3
-    t_hi = brake_time_to(v0, 0.0, a, d, J)  # no earlier than the constant a's stop
-    if x >= _model_state(t_hi, v0, a, b, d, J, a_cap)[0]:
+    t_hi = brake_time_to(v0, 0.0, a, d, J)
+    if x >= brake_state(t_hi, v0, a, d, J)[0]:
         return 0.0
     lo, hi = 0.0, t_hi
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _model_state(mid, v0, a, b, d, J, a_cap)[0] < x else (lo, mid)
-    return _model_state(hi, v0, a, b, d, J, a_cap)[1]
+        lo, hi = (mid, hi) if brake_state(mid, v0, a, d, J)[0] < x else (lo, mid)
+    return brake_state(hi, v0, a, d, J)[1]
 
 
-def _slower_somewhere(path, v0, mu, ab, a_top, lead=0.0):
-    """Most [m/s] the model stop (a, b) is slower than the executed stop, at any distance."""
-    a, b = ab
+def _slower_somewhere(path, v0, mu, a, a_top, lead=0.0):
+    """Most [m/s] the model stop at a is slower than the executed stop, at any distance."""
     xs, vs = _executed(path, v0, mu, a_top, lead)
-    return max(v - _model_speed(x, v0, a, b, lead, mu * G)
-               for x, v in zip(xs, vs, strict=True))
+    return max(v - _model_speed(x, v0, a, lead) for x, v in zip(xs, vs, strict=True))
 
 
-def _stop_distance(v0, ab, mu):
-    """Where the model stop (a, b) ends [m]."""
-    a, b = ab
-    return _model_state(90.0, v0, a, b, BRAKE.delay_s, BRAKE.jerk_mps3, mu * G)[0]
-
-
-def test_a_straight_road_keeps_the_limit_a_constant_bend_credits_the_slowing():
-    """A straight road: mu g (or a_top), no rise. A constant bend: the cornering limit where
-    the car is, rising as it slows, no faster than the brake, and stopping within a few per
-    cent of where the brake stops (the constant limit alone predicted a stop up to 4 times
-    longer: 0.55 m/s^2 at 74 km/h on a bend using 48 % of mu g 0.36, where the brake stops in
-    about 100 m)."""
-    path = _path([0.0, 600.0], [0.0, 0.0])
-    for v in (8.0, 25.0, 36.0):
-        assert stop_limit(BRAKE, path, 50.0, v, 0.9, VEH) == (0.9 * G, 0.0)
-    assert stop_limit(BRAKE, path, 50.0, 25.0, 0.9, VEH, a_top=6.5) == (6.5, 0.0)
-    for k, v, mu in ((0.003, 25.0, 0.9), (-0.004, 30.0, 0.9), (0.00404, 20.52, 0.36)):
+def test_a_straight_road_and_a_constant_bend_keep_the_limit_where_the_car_is():
+    for k in (0.0, 0.003, -0.004):
         path = _path([0.0, 600.0], [k, k])
-        a0 = BrakeParams.cornering_limit(v, k, mu, VEH)
-        a, b = stop_limit(BRAKE, path, 50.0, v, mu, VEH)
-        assert a == a0 and b > 0.0
-        assert _slower_somewhere(path, v, mu, (a, b), mu * G) <= STOP_DV + 2e-3
-        xs, _ = _executed(path, v, mu, mu * G)
-        d = _stop_distance(v, (a, b), mu)
-        assert xs[-1] <= d <= 1.05 * xs[-1], (d, xs[-1], _stop_distance(v, (a, 0.0), mu))
+        for v in (8.0, 25.0, 36.0):
+            a0 = BrakeParams.cornering_limit(v, k, 0.9, VEH)
+            assert stop_limit(BRAKE, path, 50.0, v, 0.9, VEH) == a0
+    path = _path([0.0, 600.0], [0.0, 0.0])
+    assert stop_limit(BRAKE, path, 50.0, 25.0, 0.9, VEH, a_top=6.5) == 6.5
 
 
 def test_a_bend_ahead_lowers_it_and_the_prediction_is_no_faster_than_the_brake():
     # 110 km/h, mu 0.9, a 167 m radius from 35 m ahead (a 20 m clothoid into it)
     path = _path([0.0, 15.0, 35.0, 600.0], [0.0, 0.0, 0.006, 0.006])
     v0, mu = 30.56, 0.9
-    a, b = stop_limit(BRAKE, path, 0.0, v0, mu, VEH)
+    a = stop_limit(BRAKE, path, 0.0, v0, mu, VEH)
     assert 0.0 < a < mu * G
     # the model at a is nowhere slower than the executed stop (to the march's rounding and
     # the reference's), and 5 % more deceleration would be: the march takes each 10 ms
     # step's largest curvature (here 0.3 m of a clothoid of 3e-4 1/m^2, plus a 0.1 m sample,
     # about 2.5 % of the bend's lateral force), so it gives away a few per cent at most
-    assert _slower_somewhere(path, v0, mu, (a, b), mu * G) <= STOP_DV + 2e-3
-    assert _slower_somewhere(path, v0, mu, (1.05 * a, b), mu * G) > 0.1
+    assert _slower_somewhere(path, v0, mu, a, mu * G) <= STOP_DV + 2e-3
+    assert _slower_somewhere(path, v0, mu, 1.05 * a, mu * G) > 0.1
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -140,14 +108,14 @@ def test_the_prediction_is_never_faster_than_the_brake_on_random_bends(v0, mu, s
     path = _path([0.0, start, start + 30.0, start + 80.0, start + 110.0, 600.0],
                  [0.0, 0.0, k, k, k2, k2])
     a0 = BrakeParams.cornering_limit(v0, 0.0, mu, VEH)
-    a, b = stop_limit(BRAKE, path, 0.0, v0, mu, VEH, lead_s=lead)
-    assert 0.0 <= a <= a0 and b >= 0.0
+    a = stop_limit(BRAKE, path, 0.0, v0, mu, VEH, lead_s=lead)
+    assert 0.0 <= a <= a0
     if a > 0.0:
-        assert _slower_somewhere(path, v0, mu, (a, b), a0, lead) <= STOP_DV + 2e-3
+        assert _slower_somewhere(path, v0, mu, a, a0, lead) <= STOP_DV + 2e-3
 
 
 def test_bad_input_is_refused_or_answered():
     path = _path([0.0, 600.0], [0.0, 0.0])
-    assert stop_limit(BRAKE, path, 1e4, 25.0, 0.9, VEH) == (pytest.approx(0.9 * G), 0.0)
-    assert stop_limit(BRAKE, path, 0.0, 25.0, 0.9, VEH, a_top=0.0) == (0.0, 0.0)
-    assert all(math.isfinite(x) for x in stop_limit(BRAKE, path, 0.0, 0.5, 0.9, VEH))
+    assert stop_limit(BRAKE, path, 1e4, 25.0, 0.9, VEH) == pytest.approx(0.9 * G)  # past the end
+    assert stop_limit(BRAKE, path, 0.0, 25.0, 0.9, VEH, a_top=0.0) == 0.0
+    assert math.isfinite(stop_limit(BRAKE, path, 0.0, 0.5, 0.9, VEH))

@@ -73,7 +73,7 @@ def write_planner(out_dir) -> list[Path]:
 def expected_defines() -> dict[str, float]:
     """Every ``SWERVE_*`` constant of the header and the value the Python side gives it."""
     from swerve.planning import kernels as kn
-    from swerve.planning.kernels import algorithm, braking, clearance, layout, plan
+    from swerve.planning.kernels import algorithm, clearance, layout, plan
     from swerve.planning.obstacles import Obstacle
     from swerve.planning.planner import obstacle_rows
     from swerve.planning.types import EgoState, PlannerConfig, RoadLimits
@@ -98,7 +98,6 @@ def expected_defines() -> dict[str, float]:
     d["SWERVE_T_CAP"] = kn.T_CAP
     d["SWERVE_PIECE_S"] = kn.PIECE_S
     d["SWERVE_T_RATE_CAP"] = kn.T_RATE_CAP
-    d["SWERVE_IMPACT_ITER"] = braking.IMPACT_ITER
     return d
 
 
@@ -262,7 +261,7 @@ class CPlanner:
         n = len(obs)
         ego, road, cfg = (_f64(a, name, 2) for a, name in ((ego, "ego"), (road, "road"),
                                                            (cfg, "cfg")))
-        if not (ego.shape == (n, 8) and road.shape == (n, 5) and cfg.shape == (n, 17)
+        if not (ego.shape == (n, 7) and road.shape == (n, 5) and cfg.shape == (n, 17)
                 and len(pre) == n and len(t0) == n):
             raise SwerveError("time_plans: one row of ego, road, cfg, obs, pre, t0 per plan")
         obs_off = np.concatenate([[0], np.cumsum([o.shape[0] for o in obs])]).astype(np.int32)
@@ -288,7 +287,7 @@ class CPlanner:
     def _rows(self, ego, road, cfg, obs, pre, n_pre):
         ego, road, cfg = _f64(ego, "ego", 1), _f64(road, "road", 1), _f64(cfg, "cfg", 1)
         obs, pre = _f64(obs, "obs", 2), _f64(pre, "pre", 2)
-        if ego.shape[0] < 8 or road.shape[0] < 5 or cfg.shape[0] < 17:
+        if ego.shape[0] < 7 or road.shape[0] < 5 or cfg.shape[0] < 17:
             raise SwerveError(f"ego, road, cfg rows too short: {ego.shape}, {road.shape}, "
                               f"{cfg.shape}")
         if obs.shape[0] and obs.shape[1] != 6:

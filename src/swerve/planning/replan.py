@@ -143,7 +143,7 @@ class Replanner:
         obs = obstacle_rows(obstacles, shift)
         y, psi, rho = old.state(tau)
         ego_ref = EgoState(v=old.v, y=y, psi=psi, rho=rho, length=ego.length, width=ego.width,
-                           s=s_path, a_brake=ego.a_brake, a_brake_rise=ego.a_brake_rise)
+                           s=s_path, a_brake=ego.a_brake)
         n = rows.shape[0]
         ymin, ymax = kn.y_range(rows, n, old.v, 0.0)
         lo = self.road.right + 0.5 * ego.width + cfg.edge_margin + self.margin

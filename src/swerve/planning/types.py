@@ -40,10 +40,7 @@ class EgoState:
     # road) of the footprint centre line, path curvature rho, footprint, front-bumper station s,
     # and a_brake: the deceleration full braking delivers now [m/s^2] (an AEB with ESC brakes
     # less on a bend, BrakeParams.cornering_limit); None = config.mu g. The braking predictions
-    # (last point to brake, brake-first, the impact speed of a Brake) use min(a_brake, mu g)
-    # once the brake's jerk ramp is over, rising by a_brake_rise (v_r^2 - v^2) [1/m] as the
-    # car slows from the ramp's end speed v_r (0: constant): a brake held at the cornering
-    # limit on a bend gets stronger as the car slows (swerve.vehicle.stopping.stop_limit).
+    # (last point to brake, brake-first, the impact speed of a Brake) use min(a_brake, mu g).
 
     v: float
     y: float = 0.0
@@ -53,7 +50,6 @@ class EgoState:
     width: float = COMPACT_SEDAN.width
     s: float = 0.0
     a_brake: float | None = None
-    a_brake_rise: float = 0.0
     _row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -61,8 +57,7 @@ class EgoState:
             _check_ego(self)
         object.__setattr__(self, "_row", np.array(
             [self.v, self.y, self.psi, self.rho, self.length, self.width,
-             math.nan if self.a_brake is None else self.a_brake, self.a_brake_rise],
-            dtype=float))
+             math.nan if self.a_brake is None else self.a_brake], dtype=float))
 
     @classmethod
     def from_vehicle(cls, vehicle: VehicleParams, v: float, **kw: float) -> EgoState:
@@ -77,8 +72,7 @@ def _ego_ok(e) -> bool:
         return bool(0.5 <= e.v <= 100.0 and -_INF < e.y < _INF and -_HALF_PI < e.psi < _HALF_PI
                     and -1.0 <= e.rho <= 1.0 and 0.0 < e.length <= 30.0
                     and 0.0 < e.width <= 5.0 and -_INF < e.s < _INF
-                    and (e.a_brake is None or 0.0 <= e.a_brake <= 20.0)
-                    and 0.0 <= e.a_brake_rise <= 100.0)
+                    and (e.a_brake is None or 0.0 <= e.a_brake <= 20.0))
     except TypeError:
         return False
 
@@ -99,7 +93,6 @@ def _check_ego(self) -> None:
     _chk("ego.s", self.s, unit="m")
     if self.a_brake is not None:
         _chk("ego.a_brake", self.a_brake, 0.0, 20.0, unit="m/s^2")
-    _chk("ego.a_brake_rise", self.a_brake_rise, 0.0, 100.0, unit="1/m")
 
 
 @dataclass(frozen=True, slots=True)

@@ -234,15 +234,14 @@ class Supervisor:
         # what full braking would deliver from now on the path the brake keeps to (the
         # controller's: the lane, or the plan being executed; m.s is the CoG's station on it):
         # the brake request below executes the cornering limit where the car is, at its speed
-        # there, so the planner's braking predictions (a deceleration a after the jerk ramp,
-        # rising by b (v_r^2 - v^2) as the car slows) use the largest a and b that limit allows
-        # all along the stop they predict (a bend ahead, reached slower; a bend it is on,
-        # whose limit grows as the car slows)
+        # there, so the planner's braking predictions (one constant deceleration) use the
+        # largest that limit allows all along the stop they predict (a bend ahead, reached
+        # slower)
         cfg = self.config
-        a_brake, rise = stop_limit(cfg.brake, self.ctrl.path, m.s, v, cfg.mu, veh,
-                                   a_top=self.a_brake_car, lead_s=cfg.latency_s)
+        a_brake = stop_limit(cfg.brake, self.ctrl.path, m.s, v, cfg.mu, veh,
+                             a_top=self.a_brake_car, lead_s=cfg.latency_s)
         return EgoState(v=v, y=y, psi=psi, rho=rho, length=veh.length, width=veh.width,
-                        s=s_front, a_brake=a_brake, a_brake_rise=rise)
+                        s=s_front, a_brake=a_brake)
 
     def _limits_at(self, s: float) -> RoadLimits:
         """The planner's road at road station s: the case's limits, with the road's curvature

@@ -1,17 +1,11 @@
-"""Stopping on a bend, compiled: the deceleration the planner's braking predictions can count on
-when the bend holds the brake back (:func:`stop_limit`).
+"""Stopping on a path whose curvature varies, compiled: the constant deceleration the planner's
+braking predictions can count on when a bend ahead holds the brake back (:func:`stop_limit`).
 
 The brake executes :func:`swerve.vehicle.cornering.cornering_limit` where the car is, at its
-speed there: on a bend it gets stronger as the car slows (the lateral force falls with v^2),
-weaker where a bend ahead is sharper. The predictions use the stop model of
-:func:`swerve.vehicle.actuator.brake_state` with, after its jerk ramp, the deceleration
-a + b (v_r^2 - v^2) up to mu g (:func:`swerve.vehicle.actuator.rise_state`;
-``EgoState.a_brake`` and ``a_brake_rise``). :func:`stop_deceleration` takes the largest
-constant a whose predicted stop is nowhere slower than the brake's, then the largest rise b
-that keeps it so: the predicted impact speeds bound the executed ones, and on a bend the
-predicted stop is not the stop at the deceleration the bend leaves at the braking speed (at
-74 km/h on a bend using 48 % of mu g 0.36: 0.55 m/s^2, a predicted impact at 17 m/s where the
-car stopped 23 m short).
+speed there; the predictions use one deceleration in the stop model of
+:func:`swerve.vehicle.actuator.brake_state`. :func:`stop_deceleration` is the largest such
+deceleration whose predicted stop is nowhere slower than the brake's, so the predicted impact
+speeds bound the executed ones.
 """
 
 from __future__ import annotations
@@ -23,7 +17,7 @@ from numba import njit
 
 from swerve.units import G
 from swerve.vehicle.cornering import _axles_ok, cornering_limit
-from swerve.vehicle.kernels import brake_state, brake_time_to, rise_v2
+from swerve.vehicle.kernels import brake_state, brake_time_to
 
 STOP_DT = 0.01
 """Time step [s] of :func:`stop_deceleration`'s stop."""
@@ -33,10 +27,6 @@ counts on no braking."""
 STOP_DV = 1e-3
 """Speed [m/s] by which :func:`stop_deceleration`'s model stop may exceed the brake's: the
 rounding of its march (its error, of order jerk dt^3 in distance, is far below)."""
-RISE_TOL = 1e-3
-"""Relative resolution of the rise b's bisection ..."""
-RISE_MAX = 100.0
-"""... from this largest rise [1/m] (``EgoState.a_brake_rise``'s range)."""
 
 
 @njit(cache=True)
@@ -56,14 +46,12 @@ def _k_max(s, kappa, lo, hi):
 
 
 @njit(cache=True)
-def _model_v2(x, v0, a, b, a_cap, delay, jerk):
+def _model_v2(x, v0, a, delay, jerk):
     """v^2 at distance x of the planner's stop model from v0 (:func:`brake_state`: dead time,
-    jerk ramp to a, then a + b (v_r^2 - v^2) up to a_cap): by bisection on the time inside the
-    ramp, closed form after it."""
+    jerk ramp to a, then a): by bisection on the time inside the ramp, closed form after it."""
     if x <= v0 * delay:
         return v0 * v0
-    ramp, stop = a / jerk, math.sqrt(2.0 * v0 / jerk)
-    t_r = delay + min(ramp, stop)  # the ramp's end (or a stop in it)
+    t_r = delay + min(a / jerk, math.sqrt(2.0 * v0 / jerk))  # the ramp's end (or a stop in it)
     x_r, v_r = brake_state(t_r, v0, a, delay, jerk)
     if x < x_r:  # the distance grows with the time
         lo, hi = delay, t_r
@@ -75,40 +63,27 @@ def _model_v2(x, v0, a, b, a_cap, delay, jerk):
                 hi = mid
         v = brake_state(hi, v0, a, delay, jerk)[1]
         return v * v
-    if stop <= ramp:  # stopped inside the ramp
-        return 0.0
-    return rise_v2(x - x_r, v_r, a, b, a_cap)
+    return max(v_r * v_r - 2.0 * a * (x - x_r), 0.0)
 
 
 @njit(cache=True)
-def _no_slower(xs, vs, i0, n, v0, a, b, a_cap, delay, jerk):
-    """Is the model stop (a, b, up to a_cap) from v0 nowhere slower than the brake's steps
-    i0..n-1?"""
-    for i in range(i0, n):
-        if math.sqrt(_model_v2(xs[i], v0, a, b, a_cap, delay, jerk)) < vs[i] - STOP_DV:
-            return False
-    return True
-
-
-@njit(cache=True)
-def stop_deceleration(s, kappa, s0, v0, a0, a_top, mu, g, l_f, l_r, h, reserve, delay, jerk):
-    """(a, b): the largest constant deceleration a <= a0 whose stop in the planner's model
-    (dead time, jerk ramp, then a) from v0 at station s0 is nowhere slower, at any distance,
-    than what the brake executes (jerk up to a_top, held at the cornering limit where the car
-    is, at its speed there, on the path (s, kappa)); then the largest rise b [1/m] of the
-    deceleration after the ramp, a + b (v_r^2 - v^2), that keeps it so. (a0, 0) where that
-    limit binds nowhere on the stop (a straight road)."""
+def stop_deceleration(s, kappa, s0, v0, a_top, mu, g, l_f, l_r, h, reserve, delay, jerk):
+    """The largest constant deceleration a <= a_top whose stop in the planner's model (dead
+    time, jerk ramp, then a) from v0 at station s0 is nowhere slower, at any distance, than
+    what the brake executes: jerk up to a_top, held at the cornering limit where the car is, at
+    its speed there, on the path (s, kappa). a_top itself unless that limit binds somewhere on
+    the stop (a bend ahead): then the one the bend, reached slower, allows."""
     a_max = mu * g
-    if a0 <= 0.0:
-        return 0.0, 0.0
+    if a_top <= 0.0:
+        return 0.0
     # nothing to hold back if each axle keeps the lateral force of the sharpest curvature of
     # the whole stop at v0 (the lateral force only falls as the car slows) at no braking and
     # at a_top: the front axle's margin is concave in the braking, the rear's falls with it
-    x_stop = brake_state(brake_time_to(v0, 0.0, a0, delay, jerk), v0, a0, delay, jerk)[0]
+    x_stop = brake_state(brake_time_to(v0, 0.0, a_top, delay, jerk), v0, a_top, delay, jerk)[0]
     a_y = reserve * v0 * v0 * _k_max(s, kappa, s0 + v0 * delay, s0 + x_stop + STOP_DT * v0)
     if a_y <= 1e-9 or (_axles_ok(a_top, a_y, a_max, mu, g, l_f, l_r, h)
                        and _axles_ok(0.0, a_y, a_max, mu, g, l_f, l_r, h)):
-        return a0, 0.0
+        return a_top
     n_max = int(STOP_T_CAP / STOP_DT) + 1
     xs = np.empty(n_max)
     vs = np.empty(n_max)
@@ -135,22 +110,19 @@ def stop_deceleration(s, kappa, s0, v0, a0, a_top, mu, g, l_f, l_r, h, reserve, 
         n += 1
     if v > 0.0:  # held back so that it does not stop within STOP_T_CAP (a bend the car cannot
         # hold, braking or not): nothing to count on
-        return 0.0, 0.0
+        return 0.0
     if i_bind < 0:
-        return a0, 0.0
+        return a_top
     # up to the first held-back step the stop is a_top's, which any a <= a_top's is no slower
     # than: only the steps from there on can bind (the one that did last, first)
-    lo, hi = 0.0, a0
-    if _no_slower(xs, vs, i_bind, n, v0, a0, 0.0, a_max, delay, jerk):
-        lo = a0
+    lo, hi = 0.0, a_top
     i_last = i_bind
     while hi - lo > 1e-4 * a_max:
         a = 0.5 * (lo + hi)
-        v2 = _model_v2(xs[i_last], v0, a, 0.0, a_max, delay, jerk)
-        ok = math.sqrt(v2) >= vs[i_last] - STOP_DV
+        ok = math.sqrt(_model_v2(xs[i_last], v0, a, delay, jerk)) >= vs[i_last] - STOP_DV
         i = i_bind
         while ok and i < n:
-            if math.sqrt(_model_v2(xs[i], v0, a, 0.0, a_max, delay, jerk)) < vs[i] - STOP_DV:
+            if math.sqrt(_model_v2(xs[i], v0, a, delay, jerk)) < vs[i] - STOP_DV:
                 ok = False
                 i_last = i
             i += 1
@@ -158,48 +130,25 @@ def stop_deceleration(s, kappa, s0, v0, a0, a_top, mu, g, l_f, l_r, h, reserve, 
             lo = a
         else:
             hi = a
-    return lo, _rise(xs, vs, n, v0, lo, a_top, a_max, delay, jerk)
-
-
-@njit(cache=True)
-def _rise(xs, vs, n, v0, a, a_top, a_max, delay, jerk):
-    """The largest rise b [1/m] of the model's deceleration after the ramp (up to a_max, the
-    planner's mu g) whose stop is nowhere slower than the brake's steps xs, vs[:n]."""
-    if a <= 0.0 or a >= a_top or 0.5 * a * a / jerk >= v0:  # none, or a stop inside the ramp
-        return 0.0
-    b_lo, b_hi = 0.0, RISE_MAX
-    if _no_slower(xs, vs, 0, n, v0, a, b_hi, a_max, delay, jerk):
-        return b_hi
-    while b_hi - b_lo > RISE_TOL * b_hi:
-        b = 0.5 * (b_lo + b_hi)
-        if _no_slower(xs, vs, 0, n, v0, a, b, a_max, delay, jerk):
-            b_lo = b
-        else:
-            b_hi = b
-    return b_lo
+    return lo
 
 
 def stop_limit(brake, path, s0: float, v: float, mu: float, vehicle, a_top: float = math.inf,
-               lead_s: float = 0.0, reserve: float = 2.0, g: float = G) -> tuple[float, float]:
-    """(a [m/s^2], b [1/m]): the deceleration the braking predictions can count on from ``v``
-    at station ``s0`` of ``path`` (a :class:`~swerve.road.path.ReferencePath`), in the dead
-    time of ``brake`` (a :class:`~swerve.vehicle.actuator.BrakeParams`, plus ``lead_s``) and its
-    jerk: after the ramp a + b (v_r^2 - v^2) (``EgoState.a_brake``, ``a_brake_rise``), where a
-    is :meth:`~swerve.vehicle.actuator.BrakeParams.cornering_limit` here (at most ``a_top``),
-    less where a bend ahead holds the brake back, and b its rise as the car slows on the bend
-    (:func:`stop_deceleration`: the predicted stop is nowhere slower than the brake's, so its
-    impact speeds bound the executed ones). b = 0 on a straight road."""
+               lead_s: float = 0.0, reserve: float = 2.0, g: float = G) -> float:
+    """The constant deceleration [m/s^2] the braking predictions can count on from ``v`` at
+    station ``s0`` of ``path`` (a :class:`~swerve.road.path.ReferencePath`), in the dead time
+    of ``brake`` (a :class:`~swerve.vehicle.actuator.BrakeParams`, plus ``lead_s``) and its jerk:
+    :meth:`~swerve.vehicle.actuator.BrakeParams.cornering_limit` here (at most ``a_top``), less
+    where a bend ahead holds the brake back (:func:`stop_deceleration`: the predicted stop is
+    then nowhere slower than the brake's, so its impact speeds bound the executed ones)."""
     kappa = float(path.curvature_at(s0))
-    a_cap = float(a_top) if math.isfinite(a_top) else mu * g
-    a0 = min(a_cap, brake.cornering_limit(v, kappa, mu, vehicle, reserve, g))
+    a0 = min(float(a_top), brake.cornering_limit(v, kappa, mu, vehicle, reserve, g))
     if a0 <= 0.0:
-        return 0.0, 0.0
-    a, b = stop_deceleration(path.s, path.kappa, float(s0), float(v), a0, a_cap, float(mu),
-                             float(g), float(vehicle.l_f), float(vehicle.l_r),
-                             float(vehicle.h_cg), float(reserve),
-                             brake.delay_s + float(lead_s), brake.jerk_mps3)
-    return float(a), float(b)
+        return 0.0
+    return float(stop_deceleration(path.s, path.kappa, float(s0), float(v), a0, float(mu),
+                                   float(g), float(vehicle.l_f), float(vehicle.l_r),
+                                   float(vehicle.h_cg), float(reserve),
+                                   brake.delay_s + float(lead_s), brake.jerk_mps3))
 
 
-__all__ = ["RISE_MAX", "RISE_TOL", "STOP_DT", "STOP_DV", "STOP_T_CAP", "stop_deceleration",
-           "stop_limit"]
+__all__ = ["STOP_DT", "STOP_DV", "STOP_T_CAP", "stop_deceleration", "stop_limit"]

@@ -2099,122 +2099,17 @@ static double brake_time_to(double v, double vt, double a, double d, double J)
     return d + tr + (v - 0.5 * J * tr * tr - vt) / a;
 }
 
-/* rise_cap: where the deceleration a + b (v1^2 - v^2) after the ramp reaches a_cap: speed
- * squared (0: not before a standstill), distance and time from the ramp's end. */
-static void rise_cap(double v1, double a, double b, double a_cap, double *vc2_o, double *xc_o,
-                     double *tc_o)
-{
-    double A = a + b * v1 * v1;
-    double k = sqrt(b / A);
-    double vc2 = fmax_py(v1 * v1 - (a_cap - a) / b, 0.0);
-    double vc = sqrt(vc2);
-    *vc2_o = vc2;
-    *xc_o = log1p(b * (v1 * v1 - vc2) / a) / (2.0 * b);
-    *tc_o = (atanh(k * v1) - atanh(k * vc)) / sqrt(A * b);
-}
-
-/* rise_state: (distance, speed) tau after the braking ramp's end at v1, the deceleration
- * a + b (v1^2 - v^2) up to a_cap (b = 0: constant a; BrakeParams model, EgoState.a_brake_rise),
- * closed form: a tanh, then constant a_cap, to a standstill. */
-static void rise_state(double tau, double v1, double a, double b, double a_cap, double *xo,
-                       double *vo)
-{
-    double vc2, x_c, t_c, vc, t2, A, k, v;
-    if (b <= 0.0 || a >= a_cap) {
-        tau = fmin_py(tau, v1 / a);
-        *xo = v1 * tau - 0.5 * a * tau * tau;
-        *vo = v1 - a * tau;
-        return;
-    }
-    rise_cap(v1, a, b, a_cap, &vc2, &x_c, &t_c);
-    if (tau >= t_c) {
-        vc = sqrt(vc2);
-        t2 = fmin_py(tau - t_c, vc / a_cap);
-        *xo = x_c + vc * t2 - 0.5 * a_cap * t2 * t2;
-        *vo = vc - a_cap * t2;
-        return;
-    }
-    A = a + b * v1 * v1;
-    k = sqrt(b / A);
-    v = tanh(atanh(k * v1) - sqrt(A * b) * tau) / k;
-    *xo = log1p(b * (v1 * v1 - v * v) / a) / (2.0 * b);
-    *vo = v;
-}
-
-/* rise_time_to: time from the braking ramp's end at v1 down to vt <= v1 at rise_state's
- * deceleration. */
-static double rise_time_to(double v1, double vt, double a, double b, double a_cap)
-{
-    double vc2, x_c, t_c, A, k;
-    if (b <= 0.0 || a >= a_cap) {
-        return (v1 - vt) / a;
-    }
-    rise_cap(v1, a, b, a_cap, &vc2, &x_c, &t_c);
-    if (vt * vt <= vc2) {
-        return t_c + (sqrt(vc2) - vt) / a_cap;
-    }
-    A = a + b * v1 * v1;
-    k = sqrt(b / A);
-    return (atanh(k * v1) - atanh(k * vt)) / sqrt(A * b);
-}
-
-/* ramp_end: time, distance and speed at the end of the jerk ramp (t = inf if the car stops
- * inside it; BrakeParams model). */
-static void ramp_end(double v, double a, double d, double J, double *t_o, double *x_o,
-                     double *v_o)
-{
-    double tr = a / J;
-    if (0.5 * J * tr * tr >= v) {
-        *t_o = SW_INF;
-        *x_o = 0.0;
-        *v_o = 0.0;
-        return;
-    }
-    brake_state(d + tr, v, a, d, J, x_o, v_o);
-    *t_o = d + tr;
-}
-
-/* brake_state_b: brake_state with the deceleration rising by b (v_r^2 - v^2) after the ramp,
- * up to a_cap (section III's braking on a bend). */
-static void brake_state_b(double t, double v, double a, double b, double a_cap, double d,
-                          double J, double *xo, double *vo)
-{
-    double t_r, x_r, v_r, x2, v2;
-    ramp_end(v, a, d, J, &t_r, &x_r, &v_r);
-    if (b <= 0.0 || t <= t_r) {
-        brake_state(t, v, a, d, J, xo, vo);
-        return;
-    }
-    rise_state(t - t_r, v_r, a, b, a_cap, &x2, &v2);
-    *xo = x_r + x2;
-    *vo = v2;
-}
-
-/* brake_time_to_b: brake_time_to with the deceleration rising after the ramp (rise_state). */
-static double brake_time_to_b(double v, double vt, double a, double b, double a_cap, double d,
-                              double J)
-{
-    double t_r, x_r, v_r;
-    ramp_end(v, a, d, J, &t_r, &x_r, &v_r);
-    if (b <= 0.0 || vt >= v || t_r == SW_INF || vt >= v_r) {
-        return brake_time_to(v, vt, a, d, J);
-    }
-    return t_r + rise_time_to(v_r, vt, a, b, a_cap);
-}
-
 /* impact_speed: closing speed when the braking ego's lead over vo first reaches gap (t <= ts,
- * section III's braking): the relative distance x(t) - vo t rises on [0, ts], linear over the
- * dead time d, a cubic over the jerk ramp (tau = t - d <= a / J), then the full deceleration;
- * the piece holding gap gives v - vo, the cubic's smallest root (trigonometric form) put into
- * v - J tau^2 / 2, or (constant a) sqrt(w^2 - 2 a (gap - x_r)) from the relative speed w and
- * lead x_r at the ramp's end; at a rising deceleration (b > 0) the time after the ramp by
- * bisection (IMPACT_ITER steps). */
-static double impact_speed(double gap, double v, double vo, double a, double b, double a_cap,
-                           double d, double J, double ts)
+ * section III's braking), closed form: the relative distance x(t) - vo t rises on [0, ts],
+ * linear over the dead time d, a cubic over the jerk ramp (tau = t - d <= a / J), a quadratic
+ * at full deceleration; the piece holding gap gives v - vo, the cubic's smallest root
+ * (trigonometric form) put into v - J tau^2 / 2, or sqrt(w^2 - 2 a (gap - x_r)) from the
+ * relative speed w and lead x_r at the ramp's end. */
+static double impact_speed(double gap, double v, double vo, double a, double d, double J,
+                           double ts)
 {
     double dv = v - vo;
-    double tau_b, xb, vb, xr, m, arg, tau, w2, lo, hi, mid, x2, v2;
-    int it;
+    double tau_b, xb, vb, xr, m, arg, tau, w2;
     if (ts <= 0.0 || gap <= dv * d) {
         return dv;
     }
@@ -2229,31 +2124,16 @@ static double impact_speed(double gap, double v, double vo, double a, double b, 
         tau = fmin_py(fmax_py(tau, 0.0), tau_b);
         return dv - 0.5 * J * tau * tau;
     }
-    if (b <= 0.0) {
-        w2 = (vb - vo) * (vb - vo) - 2.0 * a * (gap - xr);
-        return sqrt(fmax_py(w2, 0.0));
-    }
-    lo = 0.0;
-    hi = fmax_py(ts - d - tau_b, 0.0);
-    for (it = 0; it < SWERVE_IMPACT_ITER; it++) { /* the lead rises with tau up to ts */
-        mid = 0.5 * (lo + hi);
-        rise_state(mid, vb, a, b, a_cap, &x2, &v2);
-        if (xr + x2 - vo * mid < gap) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    rise_state(hi, vb, a, b, a_cap, &x2, &v2);
-    return fmax_py(v2 - vo, 0.0);
+    w2 = (vb - vo) * (vb - vo) - 2.0 * a * (gap - xr);
+    return sqrt(fmax_py(w2, 0.0));
 }
 
 /* brake_outcome: (relative distance used while slowing to the obstacle's speed, impact closing
- * speed) (section III's braking: the last point to brake), the deceleration rising by
- * b (v_r^2 - v^2) after the ramp up to a_cap. The obstacle stays ahead at constant speed vo;
- * the distance is inf for an oncoming obstacle and when no deceleration is available. */
-static void brake_outcome(double gap, double v, double vo, double a, double b, double a_cap,
-                          double d, double J, double *drel_o, double *vi_o)
+ * speed) (section III's braking: the last point to brake). The obstacle stays ahead at constant
+ * speed vo; the distance is inf for an oncoming obstacle and when no deceleration is
+ * available. */
+static void brake_outcome(double gap, double v, double vo, double a, double d, double J,
+                          double *drel_o, double *vi_o)
 {
     double vt, ts, xs, v_, drel, lim;
     if (a <= 0.0) {
@@ -2262,8 +2142,8 @@ static void brake_outcome(double gap, double v, double vo, double a, double b, d
         return;
     }
     vt = fmax_py(vo, 0.0);
-    ts = brake_time_to_b(v, vt, a, b, a_cap, d, J);
-    brake_state_b(ts, v, a, b, a_cap, d, J, &xs, &v_);
+    ts = brake_time_to(v, vt, a, d, J);
+    brake_state(ts, v, a, d, J, &xs, &v_);
     drel = xs - vo * ts;
     if (vo < 0.0) {
         if (gap >= drel) {
@@ -2281,7 +2161,7 @@ static void brake_outcome(double gap, double v, double vo, double a, double b, d
         }
     }
     *drel_o = lim;
-    *vi_o = impact_speed(gap, v, vo, a, b, a_cap, d, J, ts);
+    *vi_o = impact_speed(gap, v, vo, a, d, J, ts);
 }
 
 /* ================================================================== plan.py */
@@ -2610,7 +2490,7 @@ static int choose_side(const double *out, double rt0, double kappa, int prefer_s
 
 /* _braking: braking numbers (section III's Brake: H_LB of the critical obstacle, H_IMP); does
  * braking avoid every threat? Full braking at mu g, or less when the ego state says so
- * (ego[6], rising by ego[7] (v_r^2 - v^2) after the ramp, up to mu g). */
+ * (ego[6]). */
 static bool braking(const double *ego, const double *cfg, const double *obs, int K, int crit,
                     double *out)
 {
@@ -2627,8 +2507,7 @@ static bool braking(const double *ego, const double *cfg, const double *obs, int
         if (out[b + SWERVE_A_THREAT] != 1.0) {
             continue;
         }
-        brake_outcome(obs[ON * j], v, obs[ON * j + 4], a_max, ego[7], cfg[0] * SWERVE_G, bd,
-                      bj, &drel, &vi);
+        brake_outcome(obs[ON * j], v, obs[ON * j + 4], a_max, bd, bj, &drel, &vi);
         if (j == crit) {
             out[SWERVE_H_LB] = drel;
         }

@@ -39,10 +39,8 @@ extern "C" {
 #define SWERVE_MAX_ROWS (SWERVE_MAX_PREFIX + 7)
 
 /* ------------------------------------------------------------------ input rows */
-/* ego = (v, y, psi, rho, length, width, a_brake (NaN: mu g), a_brake_rise [1/m]: the braking
- * deceleration after its jerk ramp rises by a_brake_rise (v_r^2 - v^2), up to mu g),
- * EgoState._row */
-#define SWERVE_EGO_N 8
+/* ego = (v, y, psi, rho, length, width, a_brake (NaN: mu g)), EgoState._row */
+#define SWERVE_EGO_N 7
 /* road = (left, right, kappa, kappa_min, kappa_max), RoadLimits._row */
 #define SWERVE_ROAD_N 5
 /* cfg = (mu, T_min, y_safe, y_step, T_step, n_max, accel_margin, edge_margin, brake delay
@@ -142,7 +140,6 @@ extern "C" {
 #define SWERVE_T_CAP 60.0                 /* horizon of a collision window [s] */
 #define SWERVE_PIECE_S 0.5                /* initial station interval of the footprint test [s] */
 #define SWERVE_T_RATE_CAP 30.0            /* longest period tried for a steerable c_0 [s] */
-#define SWERVE_IMPACT_ITER 60             /* bisection steps of an impact at a rising brake */
 
 /* ------------------------------------------------------------------ return codes */
 #define SWERVE_OK 0

@@ -343,13 +343,11 @@ def _choose_side(out, rt0, kappa, prefer_side, hyst):
 def _braking(ego, cfg, obs, crit, out):
     """Braking numbers (H_LB of the critical obstacle, H_IMP); does braking avoid every threat?"""
     # full braking at mu g, or less when the ego state says so (ego[6], a cornering-limited
-    # brake, rising by ego[7] (v_r^2 - v^2) after the ramp)
+    # brake)
     v, ys, bd, bj = ego[0], cfg[2], cfg[8], cfg[9]
     a_max = cfg[0] * G
     if ego[6] == ego[6]:
         a_max = min(a_max, ego[6])
-    rise = ego[7]  # a_brake_rise: the deceleration after the ramp rises as the car slows (to
-    # mu g at most)
     brake_ok = True
     t_imp = np.inf
     imp = 0.0
@@ -357,7 +355,7 @@ def _braking(ego, cfg, obs, crit, out):
         b = OBS0 + OBS_OUT * j
         if out[b + A_THREAT] != 1.0:
             continue
-        drel, vi = brake_outcome(obs[j, 0], v, obs[j, 4], a_max, rise, cfg[0] * G, bd, bj)
+        drel, vi = brake_outcome(obs[j, 0], v, obs[j, 4], a_max, bd, bj)
         if j == crit:
             out[H_LB] = drel
         if not obs[j, 0] >= drel + ys:
@@ -375,7 +373,7 @@ def _braking(ego, cfg, obs, crit, out):
 def plan_kernel(ego, road, cfg, obs, pre, n_pre, t0, force_threat, prefer_side, out,
                 segs_out):
     """Detection to verdict: collision areas, threats, both sides of Algorithm 1, braking."""
-    # ego = (v, y, psi, rho, L, W, a_brake, a_brake_rise); road = (left, right, kappa, k_lo, k_hi);
+    # ego = (v, y, psi, rho, L, W, a_brake); road = (left, right, kappa, k_lo, k_hi);
     # cfg = (mu, T_min, y_safe, y_step, T_step, n_max, accel_margin, edge_margin, brake delay,
     # brake jerk, station tol, search, policy, side_hysteresis, rho_rate_max, rho_lock,
     # lateral_horizon); obs rows = (gap to bbox rear, L_bb, W_bb, y, v_x, v_y); pre = prefix

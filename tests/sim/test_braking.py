@@ -55,8 +55,10 @@ def _last_point_brake(draw):
     gap between the two cars' inner corners is less than the gap along the road, which the
     planner's small-offset frame brakes for: 6 cm less on a 27 m radius), at 20-130 km/h on
     mu 0.3-1; the car acts at the last point (a Brake)."""
-    v = draw(st.floats(20.0, 130.0, **F))
-    mu = draw(st.floats(0.3, 1.0, **F))
+    # speeds and frictions from a grid: each pair is a CPC design (seconds to make), which the
+    # suite's other runs share
+    v = draw(st.sampled_from([20.0, 50.0, 70.0, 90.0, 110.0, 130.0]))
+    mu = draw(st.sampled_from([0.3, 0.5, 0.7, 0.9, 1.0]))
     road = {"friction": mu, "left_limit_m": 1.75, "right_limit_m": -1.75}
     if draw(st.booleans()):
         k = draw(st.floats(-0.5, 0.5, **F)) * mu * 9.81 / (v / 3.6) ** 2

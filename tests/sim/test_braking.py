@@ -2,7 +2,7 @@
 is a stop, on the built-in plant and on the CommonRoad MB car."""
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from swerve.experiments.run import case_from_scenario, make_plant, run_case
@@ -92,13 +92,22 @@ def test_a_last_point_brake_stops_y_safe_short_on_the_built_in_car(d):
         assert s["min_clearance_m"] >= 0.3 - v * 0.01, s["min_clearance_m"]
 
 
+_MB_BEND = {  # braked as on a straight it hit at 5.3 m/s (stop_limit's share of the limit)
+    "scenario": {"name": "last-point-brake", "duration_s": 8.46}, "ego": {"speed_kmh": 90.0},
+    "road": {"friction": 0.9, "left_limit_m": 1.75, "right_limit_m": -1.75,
+             "curvature_1pm": -0.0022},
+    "obstacle": [{"x_m": 88.1, "y_m": 0.0, "speed_kmh": 0.0}], "planner": {"trigger": "last-point"}}
+
+
 @settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_last_point_brake())
+@example(_MB_BEND)
 def test_a_last_point_brake_predicted_to_stop_stops_on_the_mb_car(d):
     """On the MB car, whose brake is the planner's model calibrated from 90 km/h (within 3 %
-    of its own stops from 18-130 km/h): a last-point Brake that predicts no impact has no
-    contact harder than ``IMPACT_TOL_MPS`` (the y_safe it keeps covers the brake's few
-    centimetres longer stop; at the bare last point it touched at 1-2 m/s)."""
+    of its own stops from 18-130 km/h), and on a bend that share of the cornering limit: a
+    last-point Brake that predicts no impact has no contact harder than ``IMPACT_TOL_MPS``
+    (the y_safe it keeps covers the brake's few centimetres longer stop; at the bare last
+    point it touched at 1-2 m/s)."""
     s = _last_point_run(d, "commonroad-mb")
     if s["impact_speed_mps"] == 0.0:
         assert all(c["relative_speed_mps"] <= IMPACT_TOL_MPS for c in s["collisions"]), s

@@ -83,6 +83,19 @@ def test_a_straight_road_and_a_constant_bend_keep_the_limit_where_the_car_is():
     assert stop_limit(BRAKE, path, 50.0, 25.0, 0.9, VEH, a_top=6.5) == 6.5
 
 
+def test_a_car_short_of_mu_g_delivers_its_share_of_the_cornering_limit():
+    """A car whose full braking is a_top < mu g (the MB car's calibration) is credited that
+    share of the cornering limit on a bend, not the limit itself."""
+    path = _path([0.0, 600.0], [-0.0022, -0.0022])
+    a_top = 7.49
+    limit = BrakeParams.cornering_limit(25.0, -0.0022, 0.9, VEH)
+    assert a_top < limit  # braked as on a straight before
+    assert stop_limit(BRAKE, path, 50.0, 25.0, 0.9, VEH, a_top=a_top) == pytest.approx(
+        a_top / (0.9 * G) * limit, rel=1e-12)
+    straight = _path([0.0, 600.0], [0.0, 0.0])
+    assert stop_limit(BRAKE, straight, 50.0, 25.0, 0.9, VEH, a_top=a_top) == a_top
+
+
 def test_a_bend_ahead_lowers_it_and_the_prediction_is_no_faster_than_the_brake():
     # 110 km/h, mu 0.9, a 167 m radius from 35 m ahead (a 20 m clothoid into it)
     path = _path([0.0, 15.0, 35.0, 600.0], [0.0, 0.0, 0.006, 0.006])

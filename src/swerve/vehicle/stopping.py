@@ -67,12 +67,14 @@ def _model_v2(x, v0, a, delay, jerk):
 
 
 @njit(cache=True)
-def stop_deceleration(s, kappa, s0, v0, a_top, mu, g, l_f, l_r, h, reserve, delay, jerk):
+def stop_deceleration(s, kappa, s0, v0, a_top, mu, g, l_f, l_r, h, reserve, delay, jerk,
+                      share=1.0):
     """The largest constant deceleration a <= a_top whose stop in the planner's model (dead
     time, jerk ramp, then a) from v0 at station s0 is nowhere slower, at any distance, than
     what the brake executes: jerk up to a_top, held at the cornering limit where the car is, at
-    its speed there, on the path (s, kappa). a_top itself unless that limit binds somewhere on
-    the stop (a bend ahead): then the one the bend, reached slower, allows."""
+    its speed there, on the path (s, kappa), of which the car delivers ``share``. a_top itself
+    unless that limit binds somewhere on the stop (a bend ahead): then the one the bend,
+    reached slower, allows."""
     a_max = mu * g
     if a_top <= 0.0:
         return 0.0
@@ -81,7 +83,7 @@ def stop_deceleration(s, kappa, s0, v0, a_top, mu, g, l_f, l_r, h, reserve, dela
     # at a_top: the front axle's margin is concave in the braking, the rear's falls with it
     x_stop = brake_state(brake_time_to(v0, 0.0, a_top, delay, jerk), v0, a_top, delay, jerk)[0]
     a_y = reserve * v0 * v0 * _k_max(s, kappa, s0 + v0 * delay, s0 + x_stop + STOP_DT * v0)
-    if a_y <= 1e-9 or (_axles_ok(a_top, a_y, a_max, mu, g, l_f, l_r, h)
+    if a_y <= 1e-9 or (_axles_ok(a_top / share, a_y, a_max, mu, g, l_f, l_r, h)
                        and _axles_ok(0.0, a_y, a_max, mu, g, l_f, l_r, h)):
         return a_top
     n_max = int(STOP_T_CAP / STOP_DT) + 1
@@ -94,8 +96,8 @@ def stop_deceleration(s, kappa, s0, v0, a_top, mu, g, l_f, l_r, h, reserve, dela
         # at the step's start speed and its largest curvature
         a = min(jerk * (t + 0.5 * STOP_DT - delay), a_top)
         a_y = reserve * v * v * _k_max(s, kappa, s0 + x, s0 + x + v * STOP_DT)
-        if a_y > 1e-9 and not _axles_ok(a, a_y, a_max, mu, g, l_f, l_r, h):
-            a = min(a, cornering_limit(a_y, a_max, mu, g, l_f, l_r, h))
+        if a_y > 1e-9 and not _axles_ok(a / share, a_y, a_max, mu, g, l_f, l_r, h):
+            a = min(a, share * cornering_limit(a_y, a_max, mu, g, l_f, l_r, h))
             if i_bind < 0:
                 i_bind = n
         if v <= a * STOP_DT:
@@ -140,15 +142,22 @@ def stop_limit(brake, path, s0: float, v: float, mu: float, vehicle, a_top: floa
     of ``brake`` (a :class:`~swerve.vehicle.actuator.BrakeParams`, plus ``lead_s``) and its jerk:
     :meth:`~swerve.vehicle.actuator.BrakeParams.cornering_limit` here (at most ``a_top``), less
     where a bend ahead holds the brake back (:func:`stop_deceleration`: the predicted stop is
-    then nowhere slower than the brake's, so its impact speeds bound the executed ones)."""
+    then nowhere slower than the brake's, so its impact speeds bound the executed ones).
+
+    A car whose full braking delivers ``a_top`` < mu g (its calibrated share of a mu g
+    request, :func:`swerve.sim.braking.braking_deceleration`) is taken to deliver the same
+    share of the cornering limit: the MB car (7.49 of 8.83 m/s^2 at mu 0.9) braked as on a
+    straight on a 455 m bend at 90 km/h hit a car the prediction stopped short of, at 5.3 m/s,
+    and at 2.6 m/s on a 278 m bend at 70 km/h, mu 1."""
     kappa = float(path.curvature_at(s0))
-    a0 = min(float(a_top), brake.cornering_limit(v, kappa, mu, vehicle, reserve, g))
+    share = min(float(a_top), mu * g) / (mu * g) if mu > 0.0 else 1.0
+    a0 = min(float(a_top), share * brake.cornering_limit(v, kappa, mu, vehicle, reserve, g))
     if a0 <= 0.0:
         return 0.0
     return float(stop_deceleration(path.s, path.kappa, float(s0), float(v), a0, float(mu),
                                    float(g), float(vehicle.l_f), float(vehicle.l_r),
                                    float(vehicle.h_cg), float(reserve),
-                                   brake.delay_s + float(lead_s), brake.jerk_mps3))
+                                   brake.delay_s + float(lead_s), brake.jerk_mps3, share))
 
 
 __all__ = ["STOP_DT", "STOP_DV", "STOP_T_CAP", "stop_deceleration", "stop_limit"]

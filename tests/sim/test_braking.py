@@ -103,7 +103,7 @@ _MB_BEND = {  # braked as on a straight it hit at 5.3 m/s (stop_limit's share of
 @given(_last_point_brake())
 @example(_MB_BEND)
 def test_a_last_point_brake_predicted_to_stop_stops_on_the_mb_car(d):
-    """On the MB car, whose brake is the planner's model calibrated from 90 km/h (within 3 %
+    """On the MB car, whose brake is the planner's model calibrated from 90 km/h (within 4 %
     of its own stops from 18-130 km/h), and on a bend that share of the cornering limit: a
     last-point Brake that predicts no impact has no contact harder than ``IMPACT_TOL_MPS``
     (the y_safe it keeps covers the brake's few centimetres longer stop; at the bare last

@@ -103,3 +103,24 @@ def test_an_undelivered_promise_is_said():
                                  events=[types.SimpleNamespace(t=2.5, obstacles=braked_for)])
     w = _promise_warnings("collision", late, 0.0, 0.0, brake, soft)
     assert len(w) == 1 and "came before any plan" in w[0]
+
+
+def test_a_car_spinning_on_a_tiny_radius_is_lost_control_not_a_planner_error():
+    """69 km/h on a bend that needs 89 % of mu g 0.3: the MB car spins in its settle onto the
+    start curve and turns on a radius under 1 m at walking pace; the planner's ego state
+    (curvature within 1 1/m) cannot hold that, and the run died with a PlanningError ("ego.rho
+    must be in [-1, 1]"). It is a lost_control run, which says why."""
+    from swerve.experiments.run import case_from_scenario
+    from swerve.scenarios.schema import Scenario
+
+    sc = Scenario.from_dict({
+        "scenario": {"duration_s": 6.0}, "ego": {"speed_kmh": 69.18},
+        "road": {"friction": 0.3, "left_limit_m": 1.75, "right_limit_m": -1.75,
+                 "segment": [{"length_m": 81.05, "curvature_1pm": -0.00707},
+                             {"length_m": 140.0, "curvature_1pm": 0.0}],
+                 "clothoid_length_m": 19.3},
+        "obstacle": [{"x_m": 9.89, "y_m": 0.4, "width_m": 2.2, "length_m": 7.7}],
+        "planner": {"trigger": "last-point"}})
+    s = run_case(case_from_scenario(sc), "commonroad-mb", oracles=False).summary
+    assert s["outcome"] == "lost_control" and s["ended_by"] == "lost_control", s
+    assert any("side slip" in w for w in s["warnings"]), s["warnings"]

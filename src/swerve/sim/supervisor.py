@@ -231,6 +231,9 @@ class Supervisor:
             if not abs(psi) < 0.5 * math.pi:  # across the road or backwards: no lateral state
                 raise LostControl(f"the ego car's course is {psi:.2f} rad off the road")
             rho = float(out[5]) / v
+            if not abs(rho) <= 1.0:  # a radius under 1 m: spinning (beyond the planner's range)
+                raise LostControl(f"the ego car turns on a {1.0 / abs(rho):.2f} m radius at "
+                                  f"{float(out[3]):.2f} m/s: it is spinning")
         # what full braking would deliver from now on the path the brake keeps to (the
         # controller's: the lane, or the plan being executed; m.s is the CoG's station on it):
         # the brake request below executes the cornering limit where the car is, at its speed
